@@ -1,0 +1,50 @@
+"""Rank decisions by SVD with one tolerance relative to the matrix scale."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: A singular value counts when sigma > RANK_RTOL * sigma_max (docs/assumptions.md).
+RANK_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Rank:
+    """rank, and the singular values that decided it.
+
+    sigma_kept: smallest singular value counted in the rank (None for rank 0);
+    sigma_dropped: largest singular value below the tolerance (None if full).
+    A sigma_kept close to the tolerance means a near-singular configuration.
+    """
+
+    rank: int
+    sigma_kept: float | None
+    sigma_dropped: float | None
+    tol: float
+
+
+def numerical_rank(M: np.ndarray) -> Rank:
+    """rank M = #{sigma_i > RANK_RTOL * sigma_max}."""
+    if M.size == 0:
+        return Rank(0, None, None, 0.0)
+    s = np.linalg.svd(M, compute_uv=False)
+    tol = RANK_RTOL * s[0] if s[0] > 0 else 0.0
+    rank = int(np.sum(s > tol)) if s[0] > 0 else 0
+    return Rank(
+        rank=rank,
+        sigma_kept=float(s[rank - 1]) if rank > 0 else None,
+        sigma_dropped=float(s[rank]) if rank < len(s) else None,
+        tol=float(tol),
+    )
+
+
+def null_space(M: np.ndarray) -> np.ndarray:
+    """Orthonormal basis (columns) of Ker M, with the same tolerance."""
+    if M.shape[0] == 0:
+        return np.eye(M.shape[1])
+    _, s, Vt = np.linalg.svd(M)
+    tol = RANK_RTOL * s[0] if s.size and s[0] > 0 else 0.0
+    rank = int(np.sum(s > tol)) if s.size and s[0] > 0 else 0
+    return Vt[rank:].T.copy()

@@ -1,0 +1,120 @@
+"""Condition 3: paper form (eq. 21) against the direct form, hand checks,
+unbounded/infeasible handling, the margin, and eq. 11."""
+
+import numpy as np
+import pytest
+
+import rolldrake
+from conftest import GRASPS, random_grasp
+from rolldrake.analysis import condition_3_problem
+from rolldrake.forces import condition_3, condition_3_direct, object_contact_force
+
+
+def load(name):
+    return rolldrake.load_grasp(GRASPS / f"{name}.yaml")
+
+
+@pytest.mark.parametrize("dim,m,seed", [(d, m, s) for d in (2, 3) for m in (1, 2, 3) for s in range(5)])
+def test_paper_form_agrees_with_direct_form(dim, m, seed):
+    g = random_grasp(np.random.default_rng(500 + seed), dim, m, fingers_per_object=(1, 3), mu=0.8)
+    r = rolldrake.analyze(g)
+    if not r.condition_2:
+        pytest.fail("random trees always satisfy Condition 2")
+    p = condition_3_problem(g)
+    paper = condition_3(p)
+    direct, strict_internal = condition_3_direct(p)
+    # per direction: eq. 21 has a solution with lambda_1 >= 0  <=>  direct form feasible
+    for d, ok in zip(paper.directions, direct):
+        assert (d.feasible and (len(p.i1) == 0 or d.z >= -paper.tol)) == ok
+    if dim == 2:
+        # planar V_1 is exactly the object-contact edges, so the pair test is the
+        # direct form's strictly positive internal force on the object contacts
+        assert paper.satisfied == (all(direct) and strict_internal)
+
+
+def test_random_grasps_cover_both_verdicts():
+    verdicts = set()
+    for seed in range(30):
+        g = random_grasp(np.random.default_rng(seed), 2, 2, fingers_per_object=(1, 2), mu=0.8)
+        verdicts.add(rolldrake.analyze(g).condition_3)
+    assert verdicts == {True, False}
+
+
+def test_fig3a_directions_by_hand():
+    """(a) has I_I = 0 and square D_B: f_C = D_B^-T M_B B e is unique; a direction
+    is reachable iff its cone multipliers V^-1 f_C are all non-negative."""
+    g = load("fig3a")
+    p = condition_3_problem(g)
+    res = condition_3(p)
+    assert p.D_B.shape == (6, 6) and p.V.shape == (6, 6)
+    for d, (k, sign, e) in zip(res.directions, p.targets()):
+        lam = np.linalg.solve(p.V, np.linalg.solve(p.D_B.T, p.M_B @ p.B @ e))
+        assert d.feasible == bool(np.all(lam >= -1e-9)), (k, sign, lam)
+        if d.feasible:
+            assert np.allclose(np.r_[d.lambda_2, d.lambda_1][np.argsort(np.r_[p.i2, p.i1])], lam)
+    assert not res.unbounded and res.margin == 0.0
+    assert res.satisfied is False
+
+
+def test_fig3c_is_unbounded_and_witnesses_pass_pair_test():
+    res = condition_3(condition_3_problem(load("fig3c")))
+    assert res.satisfied and res.unbounded
+    assert res.pair_k is not None
+    # the capped witnesses reach the cap: lambda_1 can grow without limit
+    assert all(np.isclose(d.z, res.z_cap) for d in res.directions)
+
+
+def test_margin_is_a_squeeze_inside_every_cone():
+    for name in ("fig3b", "fig3c", "spheres2x2", "sphere3"):
+        p = condition_3_problem(load(name))
+        res = condition_3(p)
+        f = res.squeeze
+        assert np.allclose(p.D_B.T @ f, 0, atol=1e-9), name  # internal force, eq. 13
+        assert np.all(res.squeeze_lambda >= -1e-9) and np.allclose(p.V @ res.squeeze_lambda, f)
+        y = res.squeeze_lambda
+        assert np.isclose(y.min() / y.mean(), res.margin, atol=1e-7)
+    # (b): fingers and object contact all on the line of centres: squeezing
+    # along it loads every edge equally, margin 1 exactly
+    assert np.isclose(condition_3(condition_3_problem(load("fig3b"))).margin, 1.0)
+
+
+def test_margin_orders_grasps_by_friction():
+    lo = rolldrake.analyze(rolldrake.grasp.grasp_from_dict({**_fig3c_dict(), "friction": 0.2}))
+    hi = rolldrake.analyze(rolldrake.grasp.grasp_from_dict({**_fig3c_dict(), "friction": 1.0}))
+    # with more friction the same squeeze sits deeper inside wider cones
+    assert hi.condition_3_result.margin > lo.condition_3_result.margin
+
+
+def _fig3c_dict():
+    import yaml
+
+    return yaml.safe_load((GRASPS / "fig3c.yaml").read_text())
+
+
+def test_gravity_is_a_zeta_acceleration():
+    """A uniform translation satisfies every object contact (in range B), so
+    holding the objects against gravity is one zeta-ddot: Condition 3 at rest
+    without gravity covers the case with gravity."""
+    for name in ("fig3c", "fig9", "spheres2x2"):
+        r = rolldrake.analyze(load(name))
+        k = r.grasp.k
+        g_stack = np.tile(np.r_[0, -9.81, 0] if k == 3 else np.r_[0, 0, -9.81, 0, 0, 0], r.grasp.m)
+        zeta_g = np.linalg.lstsq(r.motion.B, g_stack, rcond=None)[0]
+        assert np.allclose(r.motion.B @ zeta_g, g_stack)
+
+
+def test_object_contact_force_eq11_keeps_contacts():
+    rng = np.random.default_rng(7)
+    r = rolldrake.analyze(load("fig9"))
+    cm, M = r.matrices, r.M_B
+    f_CB = rng.normal(size=cm.D_LB.shape[0])
+    f_CO = object_contact_force(cm.D_LB, cm.D_O, M, f_CB)
+    pdd = np.linalg.solve(M, cm.D_LB.T @ f_CB + cm.D_O.T @ f_CO)
+    assert np.allclose(cm.D_O @ pdd, 0, atol=1e-10)  # second derivative of eq. 9 at rest
+
+
+def test_condition_3_not_judged_without_condition_2():
+    r = rolldrake.analyze(load("fig3d"))
+    assert r.condition_2 is False and r.condition_3 is None
+    d = r.to_dict()
+    assert d["condition_3"] is None and d["margin"] is None

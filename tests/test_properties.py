@@ -1,0 +1,76 @@
+"""Invariants on seeded random planar and spatial grasps."""
+
+import numpy as np
+import pytest
+
+import rolldrake
+from conftest import random_grasp
+from rolldrake.constraints import constraint_matrices
+from rolldrake.grasp import Grasp
+from rolldrake.motion import eq6, motion, selection_matrix
+from rolldrake.rank import null_space, numerical_rank
+
+CASES = [(dim, m, seed) for dim in (2, 3) for m in (1, 2, 3, 5) for seed in range(4)]
+
+
+@pytest.mark.parametrize("dim,m,seed", CASES)
+def test_rank_identities(dim, m, seed):
+    g = random_grasp(np.random.default_rng(seed), dim, m)
+    r = rolldrake.analyze(g)
+    c = 2 if dim == 2 else 4
+    # rank[-D_L D_B] = 4n + rank D_O (2n planar), computed by separate SVDs
+    assert r.rank_DL_DB.rank == c * g.n + r.rank_D_O.rank
+    # I_M = 6m - rank D_O (3m planar)
+    assert r.I_M == (3 if dim == 2 else 6) * m - r.rank_D_O.rank
+    assert r.I_IO <= r.I_I
+    # D_O B = 0, B has full column rank I_M
+    B = r.motion.B
+    assert np.allclose(r.matrices.D_O @ B, 0, atol=1e-10)
+    assert numerical_rank(B).rank == r.I_M
+    # Condition 1 <=> D_B has full column rank (Ker D_LB n Ker D_O = 0)
+    assert r.condition_1 == (r.rank_D_B.rank == (3 if dim == 2 else 6) * m)
+
+
+def _with_zeta(g: Grasp, zeta):
+    return Grasp(**{**g.__dict__, "zeta": tuple(zeta)})
+
+
+@pytest.mark.parametrize("dim,m,seed", [c for c in CASES if c[1] > 1])
+def test_theorem_1_independent_of_zeta(dim, m, seed):
+    """Two zeta selections give the same p_LF-dot and p_B-dot (Theorem 1)."""
+    rng = np.random.default_rng(100 + seed)
+    g = random_grasp(rng, dim, m)
+    cm = constraint_matrices(g)
+    I_M = cm.DL_DB.shape[1] - numerical_rank(cm.DL_DB).rank
+    first = motion(g, cm, I_M)
+    # a second selection: greedy over a shuffled coordinate order
+    names = [f"{o.name}.{c}" for o in g.objects for c in g.coords]
+    order = rng.permutation(len(names))
+    rows, zeta2 = cm.D_O, []
+    for k in order:
+        e = selection_matrix(g, (names[k],))
+        if numerical_rank(np.vstack([rows, e])).rank > numerical_rank(rows).rank:
+            rows = np.vstack([rows, e])
+            zeta2.append(names[k])
+    second = motion(_with_zeta(g, zeta2), cm, I_M)
+    # any admissible object velocity: p_B-dot in Ker D_O
+    pB = null_space(cm.D_O) @ rng.normal(size=I_M)
+    z1, z2 = first.E_B @ pB, second.E_B @ pB
+    assert np.allclose(first.B @ z1, pB, atol=1e-9) and np.allclose(second.B @ z2, pB, atol=1e-9)
+    assert np.allclose(first.L @ z1, second.L @ z2, atol=1e-9)
+    assert np.allclose(first.L @ z1, cm.D_LB @ pB, atol=1e-9)
+    # and B, L from eq. 6 literally (pseudo-inverse of the full matrix) agree
+    L6, B6 = eq6(cm, np.zeros((I_M, cm.D_LB.shape[0])), second.E_B)
+    assert np.allclose(B6, second.B, atol=1e-8) and np.allclose(L6, second.L, atol=1e-8)
+
+
+def test_rejects_dependent_zeta(rng):
+    from rolldrake.grasp import GraspError
+
+    g = rolldrake.load_grasp(__import__("conftest").GRASPS / "fig3c.yaml")
+    # x_B2 = x_B1 under the rolling contact: (x_B1, y_B1, phi_B1, x_B2) is not admissible
+    bad = _with_zeta(g, ("left.x", "left.y", "left.phi", "right.x"))
+    with pytest.raises(GraspError, match="zeta: .*full column rank"):
+        rolldrake.analyze(bad)
+    with pytest.raises(GraspError, match="zeta: has 3 coordinates"):
+        rolldrake.analyze(_with_zeta(g, ("left.x", "left.y", "left.phi")))
