@@ -21,7 +21,7 @@ LAMBDA_RTOL = 1e-7
 def dependency(D_LB, D_O, M_B, h_B=None, DOdot_pB=None):
     """A f_C = b (eq. 10): A = [D_O M^-1 D_LB^T, D_O M^-1 D_O^T],
     b = D_O M^-1 h_B - D_O-dot p_B-dot."""
-    Minv = np.linalg.inv(M_B)
+    Minv = np.diag(1.0 / np.diag(M_B))  # M_B is diagonal (eq. 8)
     A = np.hstack([D_O @ Minv @ D_LB.T, D_O @ Minv @ D_O.T])
     b = np.zeros(D_O.shape[0])
     if h_B is not None:
@@ -95,29 +95,27 @@ class Condition3:
 
 
 class Condition3Problem:
-    """The data of eqs. 18-21 at rest for one grasp."""
+    """The data of eqs. 18-21 at rest for one grasp.
+
+    Eq. 21 is posed with lambda_1 kept as variables: D_B^T V lambda = M_B B e
+    (eq. 19 with h-hat = 0) with lambda_2 >= 0 and lambda_1 free, maximize
+    z <= lambda_1. Eliminating lambda_1 by eq. 20 (A V lambda = 0, implied by
+    the first equation since D_O B = 0) gives the paper's dense form
+    M_B B e = H lambda_2; `eq21_dense` keeps that form for checking.
+    """
 
     def __init__(self, D_LB, D_O, M_B, B, cones, n_finger_contacts):
         self.D_B = np.vstack([D_LB, D_O])
         self.M_B, self.B = M_B, B
         self.V = block_diag(cones)
-        self.n_finger_cols = n_fcols = sum(c.shape[1] for c in cones[:n_finger_contacts])
+        self.n_finger_cols = sum(c.shape[1] for c in cones[:n_finger_contacts])
         self.A, _ = dependency(D_LB, D_O, M_B)
         self.AV = self.A @ self.V
-        self.Mbar = B.T @ M_B @ B
         self.DBtV = self.D_B.T @ self.V
-        if D_O.shape[0]:
-            self.i1 = partition(self.AV, n_fcols)
-        else:
-            self.i1 = np.zeros(0, dtype=int)
-        self.i2 = np.setdiff1d(np.arange(self.V.shape[1]), self.i1)
-        AV1, AV2 = self.AV[:, self.i1], self.AV[:, self.i2]
-        # lambda_1 = P lambda_2 (eq. 20 with b = 0); H = D_B^T (V_2 + V_1 P)
-        self.P = -np.linalg.solve(AV1, AV2) if len(self.i1) else np.zeros((0, len(self.i2)))
-        H = self.DBtV[:, self.i2] + self.DBtV[:, self.i1] @ self.P
-        # H lambda_2 always lies in M_B range(B), so B^T H lambda_2 = B^T M_B B e
-        # carries the same information in I_M rows.
-        self.G = B.T @ H
+        self.i1 = partition(self.AV, self.n_finger_cols) if D_O.shape[0] else np.zeros(0, dtype=int)
+        mask = np.ones(self.V.shape[1], dtype=bool)
+        mask[self.i1] = False
+        self.i2 = np.flatnonzero(mask)
         self.scale = max(np.linalg.norm(M_B @ B), 1e-300)
         self.z_cap = 10.0 * self.scale
         self.tol = LAMBDA_RTOL * self.scale
@@ -126,6 +124,10 @@ class Condition3Problem:
     def I_M(self) -> int:
         return self.B.shape[1]
 
+    @property
+    def n_lambda(self) -> int:
+        return self.V.shape[1]
+
     def targets(self):
         for sign in (1, -1):
             for k in range(self.I_M):
@@ -133,60 +135,74 @@ class Condition3Problem:
                 e[k] = sign
                 yield k, sign, e
 
+    def _lambda_1_rows(self) -> np.ndarray:
+        """Rows lambda_1 - z >= 0 over the variables (lambda, z)."""
+        n1, nv = len(self.i1), self.n_lambda
+        rows = np.zeros((n1, nv + 1))
+        rows[np.arange(n1), self.i1] = 1.0
+        rows[:, nv] = -1.0
+        return rows
+
+    def _bounds(self, top: float):
+        lb = np.zeros(self.n_lambda + 1)
+        lb[self.i1] = -np.inf  # lambda_1 is not sign-constrained in eq. 21
+        lb[-1] = -np.inf
+        ub = np.full(self.n_lambda + 1, np.inf)
+        ub[-1] = top
+        return lb, ub
+
     def direction_block(self, e) -> Block:
-        """Eq. 21: max z s.t. B^T H lambda_2 = B^T M_B B e, lambda_2 >= 0,
-        lambda_1 = P lambda_2 >= z, with z <= z_cap so a grasp whose
+        """Eq. 21 for zeta-ddot = e: max z s.t. D_B^T V lambda = M_B B e,
+        lambda_2 >= 0, lambda_1 >= z, with z <= z_cap so a grasp whose
         lambda_1 can grow forever still returns a witness."""
-        n2, n1 = len(self.i2), len(self.i1)
+        lb, ub = self._bounds(self.z_cap)
         return Block(
-            A_eq=np.hstack([self.G, np.zeros((self.I_M, 1))]),
-            b_eq=self.Mbar @ e,
-            A_in=np.hstack([self.P, -np.ones((n1, 1))]),
-            b_in=np.zeros(n1),
-            lb=np.concatenate([np.zeros(n2), [-np.inf]]),
-            ub=np.concatenate([np.full(n2, np.inf), [self.z_cap]]),
-            c=np.concatenate([np.zeros(n2), [1.0]]),
+            A_eq=np.hstack([self.DBtV, np.zeros((self.DBtV.shape[0], 1))]),
+            b_eq=self.M_B @ self.B @ e,
+            A_in=self._lambda_1_rows(),
+            b_in=np.zeros(len(self.i1)),
+            lb=lb,
+            ub=ub,
+            c=np.eye(1, self.n_lambda + 1, self.n_lambda).ravel(),
         )
 
     def recession_block(self) -> Block:
-        """max s <= 1 s.t. B^T H d = 0, d >= 0, P d >= s: s* > 0 iff eq. 21 is
-        unbounded (an internal force pushes every lambda_1 up)."""
-        n2, n1 = len(self.i2), len(self.i1)
-        return Block(
-            A_eq=np.hstack([self.G, np.zeros((self.I_M, 1))]),
-            b_eq=np.zeros(self.I_M),
-            A_in=np.hstack([self.P, -np.ones((n1, 1))]),
-            b_in=np.zeros(n1),
-            lb=np.concatenate([np.zeros(n2), [-np.inf]]),
-            ub=np.concatenate([np.full(n2, np.inf), [1.0]]),
-            c=np.concatenate([np.zeros(n2), [1.0]]),
-        )
+        """max s <= 1 s.t. D_B^T V d = 0, d_2 >= 0, d_1 >= s: s* > 0 iff eq. 21
+        is unbounded (an internal force pushes every lambda_1 up)."""
+        blk = self.direction_block(np.zeros(self.I_M))
+        blk.ub[-1] = 1.0
+        return blk
 
     def squeeze_block(self) -> Block:
         """The margin: max t s.t. D_B^T V y = 0 (a pure internal force, eq. 13),
         y >= t, mean(y) <= 1. t* in [0, 1] is the best min(lambda)/mean(lambda)
         of an internal force; 0 when none holds every contact strictly inside
-        its cone (A V y = 0 follows from D_B^T V y = 0)."""
-        nv, nb = self.V.shape[1], self.DBtV.shape[0]
-        A_in = np.zeros((nv + 1, nv + 1))
-        A_in[:nv, :nv] = np.eye(nv)
-        A_in[:nv, nv] = -1.0
-        A_in[nv, :nv] = -1.0 / nv
-        b_in = np.zeros(nv + 1)
-        b_in[nv] = -1.0
+        its cone. Written with y = s + t, s >= 0, so y >= t needs no rows."""
+        nv, nb = self.n_lambda, self.DBtV.shape[0]
+        A_in = np.full((1, nv + 1), -1.0 / nv)
+        A_in[0, nv] = -1.0
         return Block(
-            A_eq=np.hstack([self.DBtV, np.zeros((nb, 1))]),
+            A_eq=np.hstack([self.DBtV, self.DBtV.sum(axis=1, keepdims=True)]),
             b_eq=np.zeros(nb),
             A_in=A_in,
-            b_in=b_in,
+            b_in=np.array([-1.0]),
             lb=np.concatenate([np.zeros(nv), [-np.inf]]),
             ub=np.concatenate([np.full(nv, np.inf), [1.0]]),
-            c=np.concatenate([np.zeros(nv), [1.0]]),
+            c=np.eye(1, nv + 1, nv).ravel(),
         )
 
-    def squeeze_force(self, y: np.ndarray) -> np.ndarray:
-        """f_C = V y for a squeeze-block solution (contact forces, eq. 18)."""
-        return self.V @ y
+    @staticmethod
+    def squeeze_multipliers(sol: np.ndarray) -> np.ndarray:
+        """y = s + t from a squeeze-block solution (s, t)."""
+        return sol[:-1] + sol[-1]
+
+    def eq21_dense(self):
+        """The paper's eliminated form: lambda_1 = P lambda_2 (eq. 20, b = 0)
+        and M_B B e = H lambda_2 with H = D_B^T V_2 - D_B^T V_1 (A V_1)^-1 A V_2."""
+        AV1, AV2 = self.AV[:, self.i1], self.AV[:, self.i2]
+        P = -np.linalg.solve(AV1, AV2) if len(self.i1) else np.zeros((0, len(self.i2)))
+        H = self.DBtV[:, self.i2] + self.DBtV[:, self.i1] @ P
+        return P, H
 
 
 def condition_3(problem: Condition3Problem) -> Condition3:
@@ -207,14 +223,13 @@ def condition_3(problem: Condition3Problem) -> Condition3:
     p = problem
     targets = list(p.targets())
     n1 = len(p.i1)
-    blocks = [p.direction_block(e) for _, _, e in targets]
-    if n1:
-        blocks.append(p.recession_block())
-    blocks.append(p.squeeze_block())
+    E = np.array([e for _, _, e in targets])
+    stacks = p.direction_block(E[0]).stacked(E @ (p.M_B @ p.B).T)
+    blocks = stacks + ([p.recession_block()] if n1 else []) + [p.squeeze_block()]
     status, sols = solve_blocks(blocks)
     if status == LPStatus.OPTIMAL:
-        dir_sols = sols[: len(targets)]
-        s_star = float(sols[len(targets)][-1]) if n1 else 0.0
+        dir_sols = list(np.vstack([s.reshape(-1, p.n_lambda + 1) for s in sols[: len(stacks)]]))
+        s_star = float(sols[len(stacks)][-1]) if n1 else 0.0
         squeeze = sols[-1]
     else:
         dir_sols = []
@@ -231,8 +246,8 @@ def condition_3(problem: Condition3Problem) -> Condition3:
         if sol is None:
             directions.append(Direction(k, sign, LPStatus.INFEASIBLE, None, None, None))
             continue
-        lam2 = sol[:-1]
-        directions.append(Direction(k, sign, LPStatus.OPTIMAL, float(sol[-1]), p.P @ lam2, lam2))
+        lam = sol[:-1]
+        directions.append(Direction(k, sign, LPStatus.OPTIMAL, float(sol[-1]), lam[p.i1], lam[p.i2]))
     all_nonneg = all(d.feasible and (n1 == 0 or d.z >= -p.tol) for d in directions)
     pair_k = None
     if all_nonneg:
@@ -251,8 +266,8 @@ def condition_3(problem: Condition3Problem) -> Condition3:
         pair_k=pair_k,
         unbounded=bool(s_star is not None and s_star > 1e-9),
         margin=_clean(float(squeeze[-1])),
-        squeeze_lambda=squeeze[:-1],
-        squeeze=p.squeeze_force(squeeze[:-1]),
+        squeeze_lambda=p.squeeze_multipliers(squeeze),
+        squeeze=p.V @ p.squeeze_multipliers(squeeze),
         z_cap=p.z_cap,
         tol=p.tol,
     )

@@ -26,7 +26,9 @@ def _solver() -> ClpSolver:
 
 @dataclass
 class Block:
-    """maximize c.x  s.t.  A_eq x = b_eq,  A_in x >= b_in,  lb <= x <= ub."""
+    """maximize c.x  s.t.  A_eq x = b_eq,  A_in x >= b_in,  lb <= x <= ub.
+
+    `stacked(b_eqs)` is one block holding copies with other right-hand sides."""
 
     A_eq: np.ndarray
     b_eq: np.ndarray
@@ -40,6 +42,34 @@ class Block:
     def size(self) -> int:
         return self.lb.shape[0]
 
+    def stacked(self, b_eqs: np.ndarray) -> list["Block"]:
+        """Copies of this block, copy k with b_eq = b_eqs[k], written as few
+        block-diagonal blocks of at most _CHUNK_ENTRIES dense entries."""
+        rows = self.A_eq.shape[0] + self.A_in.shape[0]
+        per = max(1, int(np.sqrt(_CHUNK_ENTRIES / max(rows * self.size, 1))))
+        return [self._copies(b_eqs[k : k + per]) for k in range(0, len(b_eqs), per)]
+
+    def _copies(self, b_eqs: np.ndarray) -> "Block":
+        n = len(b_eqs)
+        return Block(
+            A_eq=_block_diag_copies(self.A_eq, n),
+            b_eq=np.ravel(b_eqs),
+            A_in=_block_diag_copies(self.A_in, n),
+            b_in=np.tile(self.b_in, n),
+            lb=np.tile(self.lb, n),
+            ub=np.tile(self.ub, n),
+            c=np.tile(self.c, n),
+        )
+
+
+def _block_diag_copies(M: np.ndarray, n: int) -> np.ndarray:
+    """kron(I_n, M) written directly."""
+    r, c = M.shape
+    out = np.zeros((n, r, n, c))
+    k = np.arange(n)
+    out[k, :, k, :] = M
+    return out.reshape(n * r, n * c)
+
 
 class LPStatus:
     OPTIMAL = "optimal"
@@ -48,32 +78,50 @@ class LPStatus:
 
 
 def solve_blocks(blocks: list[Block]) -> tuple[str, list[np.ndarray]]:
-    """Solve all blocks in one program; returns (status, per-block solutions)."""
-    total = sum(b.size for b in blocks)
-    prog = MathematicalProgram()
-    x = prog.NewContinuousVariables(total, "x")
-    offsets = np.cumsum([0] + [b.size for b in blocks])
-    start = 0
-    while start < len(blocks):
-        stop, rows, cols = start, 0, 0
-        while stop < len(blocks):
-            b = blocks[stop]
-            r = rows + b.A_eq.shape[0] + b.A_in.shape[0]
-            if stop > start and r * (cols + b.size) > _CHUNK_ENTRIES:
-                break
-            rows, cols = r, cols + b.size
-            stop += 1
-        _add_chunk(prog, x[offsets[start] : offsets[stop]], blocks[start:stop])
-        start = stop
-    prog.AddBoundingBoxConstraint(
-        np.concatenate([b.lb for b in blocks]), np.concatenate([b.ub for b in blocks]), x
-    )
-    prog.AddLinearCost(-np.concatenate([b.c for b in blocks]), 0.0, x)
+    """Solve all blocks; returns (status, per-block solutions).
+
+    Consecutive blocks share one MathematicalProgram (one dense block-diagonal
+    constraint of at most _CHUNK_ENTRIES entries); larger sets are split over
+    several programs. Small programs are cached by the shapes of their blocks:
+    the same grasp shape again only updates the coefficients of the bindings.
+    The status is infeasible (or unbounded) if any program is."""
+    sols = []
+    for ch in _chunks(blocks):
+        status, part = _solve_program(ch)
+        if status != LPStatus.OPTIMAL:
+            return status, []
+        sols.extend(part)
+    return LPStatus.OPTIMAL, sols
+
+
+_CACHE: dict = {}
+_CACHE_SIZE = 16
+_CACHE_MAX_ENTRIES = 20_000
+
+
+def _solve_program(chunk: list[Block]):
+    A, lo, hi = _chunk_matrix(chunk)
+    key = tuple((b.A_eq.shape, b.A_in.shape, b.size) for b in chunk)
+    cached = _CACHE.pop(key, None)
+    if cached is None:
+        cached = _build(A.shape[1], A, lo, hi)
+    else:
+        prog, linear, bbox, cost = cached
+        if linear is not None:
+            linear.evaluator().UpdateCoefficients(A, lo, hi)
+    if A.size <= _CACHE_MAX_ENTRIES:
+        _CACHE[key] = cached  # most recently used last
+        while len(_CACHE) > _CACHE_SIZE:
+            _CACHE.pop(next(iter(_CACHE)))
+    prog, linear, bbox, cost = cached
+    bbox.evaluator().set_bounds(np.concatenate([b.lb for b in chunk]), np.concatenate([b.ub for b in chunk]))
+    cost.evaluator().UpdateCoefficients(-np.concatenate([b.c for b in chunk]), 0.0)
     result = _solver().Solve(prog)
     status = result.get_solution_result()
     if status == SolutionResult.kSolutionFound:
-        sol = result.GetSolution(x)
-        return LPStatus.OPTIMAL, [sol[offsets[k] : offsets[k + 1]] for k in range(len(blocks))]
+        sol = result.get_x_val()
+        offsets = np.cumsum([0] + [b.size for b in chunk])
+        return LPStatus.OPTIMAL, [sol[offsets[k] : offsets[k + 1]] for k in range(len(chunk))]
     if status == SolutionResult.kUnbounded:
         return LPStatus.UNBOUNDED, []
     if status in (SolutionResult.kInfeasibleConstraints, SolutionResult.kInfeasibleOrUnbounded):
@@ -81,16 +129,42 @@ def solve_blocks(blocks: list[Block]) -> tuple[str, list[np.ndarray]]:
     raise RuntimeError(f"CLP failed on a Condition 3 program: {status}")
 
 
-def _add_chunk(prog, xs, blocks):
-    n_eq = sum(b.A_eq.shape[0] for b in blocks)
-    n_in = sum(b.A_in.shape[0] for b in blocks)
-    A_eq, A_in = np.zeros((n_eq, len(xs))), np.zeros((n_in, len(xs)))
-    re = ri = c = 0
+def _chunks(blocks: list[Block]) -> list[list[Block]]:
+    """Consecutive blocks grouped so each dense chunk stays below _CHUNK_ENTRIES."""
+    chunks, current, rows, cols = [], [], 0, 0
     for b in blocks:
-        A_eq[re : re + b.A_eq.shape[0], c : c + b.size] = b.A_eq
-        A_in[ri : ri + b.A_in.shape[0], c : c + b.size] = b.A_in
-        re, ri, c = re + b.A_eq.shape[0], ri + b.A_in.shape[0], c + b.size
-    if n_eq:
-        prog.AddLinearEqualityConstraint(A_eq, np.concatenate([b.b_eq for b in blocks]), xs)
-    if n_in:
-        prog.AddLinearConstraint(A_in, np.concatenate([b.b_in for b in blocks]), np.full(n_in, np.inf), xs)
+        r = rows + b.A_eq.shape[0] + b.A_in.shape[0]
+        if current and r * (cols + b.size) > _CHUNK_ENTRIES:
+            chunks.append(current)
+            current, rows, cols = [], 0, 0
+            r = b.A_eq.shape[0] + b.A_in.shape[0]
+        current.append(b)
+        rows, cols = r, cols + b.size
+    chunks.append(current)
+    return chunks
+
+
+def _build(total, A, lo, hi):
+    prog = MathematicalProgram()
+    x = prog.NewContinuousVariables(total, "x")
+    linear = prog.AddLinearConstraint(A, lo, hi, x) if A.shape[0] else None
+    bbox = prog.AddBoundingBoxConstraint(np.zeros(total), np.zeros(total), x)
+    cost = prog.AddLinearCost(np.zeros(total), 0.0, x)
+    return prog, linear, bbox, cost
+
+
+def _chunk_matrix(blocks):
+    """Dense block-diagonal rows of a chunk: equality rows (lo = hi), then >= rows."""
+    rows = sum(b.A_eq.shape[0] + b.A_in.shape[0] for b in blocks)
+    A = np.zeros((rows, sum(b.size for b in blocks)))
+    lo, hi = np.empty(rows), np.empty(rows)
+    r = c = 0
+    for b in blocks:
+        ne, ni = b.A_eq.shape[0], b.A_in.shape[0]
+        A[r : r + ne, c : c + b.size] = b.A_eq
+        A[r + ne : r + ne + ni, c : c + b.size] = b.A_in
+        lo[r : r + ne] = hi[r : r + ne] = b.b_eq
+        lo[r + ne : r + ne + ni] = b.b_in
+        hi[r + ne : r + ne + ni] = np.inf
+        r, c = r + ne + ni, c + b.size
+    return A, lo, hi

@@ -9,7 +9,7 @@ import numpy as np
 
 from .constraints import ConstraintMatrices
 from .grasp import Grasp, GraspError
-from .rank import Rank, numerical_rank
+from .rank import RANK_RTOL, Rank, numerical_rank
 
 
 @dataclass(frozen=True)
@@ -77,16 +77,15 @@ def motion(grasp: Grasp, cm: ConstraintMatrices, I_M: int) -> Motion:
     zeta = grasp.zeta if grasp.zeta is not None else default_zeta(grasp, cm.D_O)
     E_B = selection_matrix(grasp, zeta)
     S = np.vstack([cm.D_O, E_B])
-    if grasp.zeta is not None:
-        if len(zeta) != I_M:
-            raise GraspError(f"{grasp.source}: zeta: has {len(zeta)} coordinates, the grasp has I_M = {I_M}")
-        if numerical_rank(S).rank < S.shape[1]:
-            raise GraspError(
-                f"{grasp.source}: zeta: [-D_L D_B; E_L E_B] is not full column rank "
-                "(the coordinates are not independent under the object constraints)"
-            )
+    if len(zeta) != I_M:
+        raise GraspError(f"{grasp.source}: zeta: has {len(zeta)} coordinates, the grasp has I_M = {I_M}")
     rhs = np.vstack([np.zeros((cm.D_O.shape[0], I_M)), np.eye(I_M)])
-    B = np.linalg.lstsq(S, rhs, rcond=None)[0]
+    B, _, rank_S, _ = np.linalg.lstsq(S, rhs, rcond=RANK_RTOL)
+    if rank_S < S.shape[1]:
+        raise GraspError(
+            f"{grasp.source}: zeta: [-D_L D_B; E_L E_B] is not full column rank "
+            "(the coordinates are not independent under the object constraints)"
+        )
     L = cm.D_LB @ B
     return Motion(zeta=zeta, E_B=E_B, B=B, L=L, rank_L=numerical_rank(L))
 

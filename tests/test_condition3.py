@@ -118,3 +118,23 @@ def test_condition_3_not_judged_without_condition_2():
     assert r.condition_2 is False and r.condition_3 is None
     d = r.to_dict()
     assert d["condition_3"] is None and d["margin"] is None
+
+
+@pytest.mark.parametrize("name", ["fig3c", "fig9", "sphere3", "spheres2x2"])
+def test_witnesses_solve_the_papers_dense_eq21(name):
+    """Every witness of the posed LP satisfies the paper's eliminated form:
+    lambda_1 = -(A V_1)^-1 A V_2 lambda_2 (eq. 20) and M_B B e = H lambda_2."""
+    p = condition_3_problem(load(name))
+    res = condition_3(p)
+    P, H = p.eq21_dense()
+    if len(p.i1):
+        AV1 = p.AV[:, p.i1]
+        assert np.linalg.matrix_rank(AV1) == AV1.shape[0] == AV1.shape[1]
+    for d, (_, _, e) in zip(res.directions, p.targets()):
+        if not d.feasible:
+            continue
+        assert np.allclose(P @ d.lambda_2, d.lambda_1, atol=1e-7 * p.scale)
+        assert np.allclose(H @ d.lambda_2, p.M_B @ p.B @ e, atol=1e-7 * p.scale)
+        assert np.all(d.lambda_2 >= -p.tol)
+        if len(p.i1):
+            assert np.isclose(d.z, min(d.lambda_1.min(), p.z_cap), atol=1e-6 * p.scale)
