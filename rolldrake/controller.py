@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.solvers import MathematicalProgram, Solve
 from pydrake.systems.framework import BasicVector, LeafSystem
 
@@ -36,9 +35,16 @@ class RollingController(LeafSystem):
         self._plant = plant
         self._ctx = plant.CreateDefaultContext()
         self._hand, self._grasp = hand, grasp
-        self._KP, self._KV = np.diag(kp), np.diag(kv)
+        self._kp, self._kv = np.asarray(kp, float), np.asarray(kv, float)
         self._I_M = len(kp)
-        self._n = len(hand.fingers)
+        self._n = n = len(hand.fingers)
+        self._fv, self._ov = hand.finger_v, hand.object_v
+        self._ixF, self._ixB = np.ix_(self._fv, self._fv), np.ix_(self._ov, self._ov)
+        self._fobj = np.array([fc.object for fc in grasp.finger_contacts])
+        self._R_f = np.array([grasp.objects[i].radius for i in self._fobj])
+        j = np.repeat(np.arange(n), 4)
+        self._bd_rows = 2 * j + np.tile([0, 0, 1, 1], n)
+        self._bd_cols = 2 * j + np.tile([0, 1, 0, 1], n)
         self._force = internal_force
         self._world = plant.world_frame()
         self._mu = np.array([fc.friction for fc in grasp.finger_contacts])
@@ -63,41 +69,49 @@ class RollingController(LeafSystem):
 
     # --- eq. 25-26 -------------------------------------------------------
     def terms(self, x, geom, desired):
-        """Everything eq. 25 needs at state x: returns (J_F, W, W_pinv, f_0, extras)."""
-        plant, ctx, hand = self._plant, self._ctx, self._hand
+        """Everything eq. 25 needs at state x: returns (J_F, W, W_pinv, f_0, (M_B, h_B)).
+
+        M and h = C v - tau_g come from the plant. J_F (eq. 23) of each
+        finger's contact material point is that of a planar revolute chain,
+        [z x (P - o1), z x (P - o2)], built from the joint origins; it equals
+        the plant's CalcJacobianTranslationalVelocity (tests/test_controller.py)."""
+        plant, ctx = self._plant, self._ctx
         plant.SetPositionsAndVelocities(ctx, x)
         M = plant.CalcMassMatrix(ctx)
         h = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)
-        fv, ov = hand.finger_v, hand.object_v
-        M_F, M_B = M[np.ix_(fv, fv)], M[np.ix_(ov, ov)]
-        h_F, h_B = h[fv], h[ov]
-        n, nv = self._n, plant.num_velocities()
-        v = x[plant.num_positions() :]
-        J_F = np.zeros((2 * n, 2 * n))
-        a = np.zeros(2 * n)  # D_LB_dot p_B_dot - J_F_dot theta_dot
-        for j, (f, fc) in enumerate(zip(hand.fingers, self._grasp.finger_contacts)):
-            p = np.array([[geom.pad_s[j]], [0.0], [0.0]])
-            frame = f.link2.body_frame()
-            Jv = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, frame, p, self._world, self._world)
-            J_F[2 * j : 2 * j + 2, 2 * j : 2 * j + 2] = Jv[:2, list(f.joint_v)]
-            Jdv = plant.CalcBiasTranslationalAcceleration(ctx, JacobianWrtVariable.kV, frame, p, self._world, self._world)
-            i = fc.object
-            R = hand.objects[i].radius
-            psi_dot = v[f.joint_v[0]] + v[f.joint_v[1]]
-            psi_dir = perp(geom.u[j])  # e(psi), the pad direction (u = -n_pad)
-            r_dot = R * psi_dot * psi_dir
-            omega = geom.pdot_B[3 * i + 2]
-            a[2 * j : 2 * j + 2] = omega * np.array([-r_dot[1], r_dot[0]]) - Jdv[:2, 0]
+        M_F, M_B = M[self._ixF], M[self._ixB]
+        h_F, h_B = h[self._fv], h[self._ov]
+        P, o1, o2 = geom.contact_W, geom.o1, geom.o2
+        d1, d2 = P - o1, P - o2
+        # 2x2 blocks J_j = [perp(d1), perp(d2)] and their inverses
+        J = np.empty((len(P), 2, 2))
+        J[:, 0, 0], J[:, 1, 0] = -d1[:, 1], d1[:, 0]
+        J[:, 0, 1], J[:, 1, 1] = -d2[:, 1], d2[:, 0]
+        J_F = self._blockdiag(J)
+        Jinv = self._blockdiag(np.linalg.inv(J))
+        w1 = geom.theta_dot[0::2]
+        w2 = w1 + geom.theta_dot[1::2]  # link-2 angular rate psi_dot
+        Jdot_thdot = -(w1**2)[:, None] * (o2 - o1) - (w2**2)[:, None] * d2
+        r_dot = self._R_f[:, None] * w2[:, None] * geom.pad_dir  # r = R u, u_dot = psi_dot e(psi)
+        omega = geom.pdot_B[2::3][self._fobj]
+        Ddot_pdot = omega[:, None] * np.column_stack([-r_dot[:, 1], r_dot[:, 0]])
+        a = (Ddot_pdot - Jdot_thdot).ravel()  # D_LB_dot p_B_dot - J_F_dot theta_dot
         D_LB, B = geom.D_LB, geom.B
-        JinvD = np.linalg.solve(J_F, D_LB)
-        Mbar = B.T @ (M_B + JinvD.T @ M_F @ JinvD) @ B
-        hbar = B.T @ h_B + B.T @ D_LB.T @ np.linalg.solve(J_F.T, M_F @ np.linalg.solve(J_F, a) + h_F)
+        JinvD = Jinv @ D_LB
+        DB = D_LB @ B
+        Mbar = B.T @ M_B @ B + (JinvD @ B).T @ M_F @ (JinvD @ B)
+        hbar = B.T @ h_B + DB.T @ (Jinv.T @ (M_F @ (Jinv @ a) + h_F))
         I_M = self._I_M
         zd, zd_dot, zd_ddot = desired[:I_M], desired[I_M : 2 * I_M], desired[2 * I_M :]
-        F = Mbar @ (zd_ddot - self._KV @ (geom.zeta_dot - zd_dot) - self._KP @ (geom.zeta - zd)) + hbar
-        W = B.T @ D_LB.T
+        F = Mbar @ (zd_ddot - self._kv * (geom.zeta_dot - zd_dot) - self._kp * (geom.zeta - zd)) + hbar
+        W = DB.T  # B^T D_LB^T
         W_pinv = W.T @ np.linalg.inv(W @ W.T)
         return J_F, W, W_pinv, W_pinv @ F, (M_B, h_B)
+
+    def _blockdiag(self, blocks):
+        out = np.zeros((2 * len(blocks), 2 * len(blocks)))
+        out[self._bd_rows, self._bd_cols] = blocks.ravel()
+        return out
 
     def _internal_world(self, local, geom):
         n_dir = -geom.u  # contact normals, into the objects
@@ -145,9 +159,8 @@ class RollingController(LeafSystem):
 
         for j in range(self._n):
             cone(N[2 * j : 2 * j + 2], f_0[2 * j : 2 * j + 2], -geom.u[j], self._mu[j])
-        g = geom.grasp
-        for t_idx in range(g.r):
-            _, _, n_li = g.object_contact_points(t_idx)
+        for t_idx in range(len(geom.n_O)):
+            n_li = geom.n_O[t_idx]
             cone(C[2 * t_idx : 2 * t_idx + 2] @ N, C[2 * t_idx : 2 * t_idx + 2] @ f_0 + c[2 * t_idx : 2 * t_idx + 2], n_li, self._mu_O[t_idx])
         prog = MathematicalProgram()
         k = prog.NewContinuousVariables(N.shape[1], "k")

@@ -35,8 +35,7 @@ class ContactMonitor(LeafSystem):
     def _normal(self, slot, geom):
         if slot < len(self._hand.fingers):
             return -geom.u[slot]
-        _, _, n = geom.grasp.object_contact_points(slot - len(self._hand.fingers))
-        return n
+        return geom.n_O[slot - len(self._hand.fingers)]
 
     def _calc(self, context, output):
         results = self.contact_results_input.Eval(context)

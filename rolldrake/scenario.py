@@ -2,7 +2,6 @@
 with Drake's `yaml_load_typed` (a `MultibodyPlantConfig` inside)."""
 
 
-import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -60,6 +59,9 @@ class Scenario:
     # faster than this, or a zeta error exceeds divergence_error
     slip_threshold: float = 0.01
     divergence_error: float = 0.05
+    # contacts are established during the first settle_time s (the squeeze
+    # presses the pads in); losses and slip are judged after it
+    settle_time: float = 0.02
 
 
 def load_scenario(path: str | Path | None = None, contact_model: str | None = None) -> Scenario:
@@ -73,7 +75,7 @@ def load_scenario(path: str | Path | None = None, contact_model: str | None = No
         msg = " ".join(str(e).split())
         raise ScenarioError(f"{path}: {msg}") from None
     if contact_model is not None:
-        sc.plant = dataclasses.replace(sc.plant, contact_model=contact_model)
+        sc.plant.contact_model = contact_model
     _validate(sc, path)
     return sc
 
@@ -93,7 +95,7 @@ def _validate(sc: Scenario, path: Path) -> None:
     for name in ("kp", "kv"):
         if any(x < 0 for x in getattr(sc, name)):
             fail(name, "gains must be non-negative")
-    for name in ("rise_time", "duration", "log_period", "slip_threshold", "divergence_error"):
+    for name in ("rise_time", "duration", "log_period", "slip_threshold", "divergence_error", "settle_time"):
         x = getattr(sc, name)
         if not (math.isfinite(x) and x > 0):
             fail(name, f"must be positive, got {x}")

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
+from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -76,7 +77,7 @@ def make_tracking_diagram(sc: Scenario, meshcat: Meshcat | None = None) -> Track
         [np.r_[o.position, 0.0] for o in grasp.objects]
     )
 
-    estimator = builder.AddNamedSystem("zeta_estimator", ZetaEstimator(hand, grasp, zeta))
+    estimator = builder.AddNamedSystem("zeta_estimator", ZetaEstimator(plant, hand, grasp, zeta))
     controller = builder.AddNamedSystem(
         "eq25_controller", RollingController(plant, hand, grasp, sc.kp, sc.kv, sc.internal_force)
     )
@@ -131,6 +132,13 @@ def initial_object_poses(ts: TrackingSystem, sc: Scenario) -> dict:
     return {o1.name: (z[0], z[1], z[2]), o2.name: (x2, z[3], 0.0)}
 
 
+def show_plane_xy(meshcat: Meshcat) -> None:
+    """The run lives in the world x-y plane (gravity -y); Meshcat's 2-D mode
+    looks at its x-z plane, so the drake tree is shown turned by +90 deg about x."""
+    meshcat.SetTransform("/drake", RigidTransform(RollPitchYaw(np.pi / 2, 0.0, 0.0), np.zeros(3)))
+    meshcat.Set2dRenderMode(xmin=-0.4, xmax=0.4, ymin=-0.3, ymax=0.3)
+
+
 def _progress(frac: float, t: float, wall: float) -> None:
     bar = "#" * int(30 * frac)
     sys.stderr.write(f"\r[{bar:<30}] t = {t:5.3f} s  wall {wall:5.1f} s")
@@ -154,7 +162,7 @@ def simulate_tracking(sc: Scenario, out_dir: Path, meshcat: Meshcat | None = Non
     if own_meshcat:
         meshcat = Meshcat()
     ts = make_tracking_diagram(sc, meshcat)
-    meshcat.Set2dRenderMode(xmin=-0.45, xmax=0.45, ymin=-0.3, ymax=0.35)
+    show_plane_xy(meshcat)
     simulator = Simulator(ts.diagram)
     root = simulator.get_mutable_context()
     plant_ctx = ts.plant.GetMyMutableContextFromRoot(root)
@@ -201,7 +209,7 @@ def _check(ts: TrackingSystem, root, sc: Scenario, checked: int):
     for c in range(checked, contacts.shape[1]):
         fn, slip = contacts[:k, c], contacts[k:, c]
         t = times[c]
-        if t < 0.005:  # the squeeze needs a few steps to build up
+        if t < sc.settle_time:
             continue
         lost = [ts.monitor.names[i] for i in range(k) if fn[i] <= 0.0]
         if lost:
@@ -249,7 +257,7 @@ def collect_log(ts: TrackingSystem, root) -> dict:
 def summarize(ts, sc, log, wall, failure, t_fail) -> dict:
     err = (log["zeta"][-1] - log["zeta_d"][-1]) if len(log["t"]) else np.full(len(ts.zeta), np.nan)
     t_end = float(log["t"][-1]) if len(log["t"]) else 0.0
-    after = log["t"] >= 0.005
+    after = log["t"] >= sc.settle_time
     fn = log["f_normal"][after] if after.any() else log["f_normal"]
     slip = np.nan_to_num(log["slip_speed"][after] if after.any() else log["slip_speed"])
     return {

@@ -23,3 +23,4 @@ plant:
 log_period: 0.002
 slip_threshold: 0.01
 divergence_error: 0.05
+settle_time: 0.02
