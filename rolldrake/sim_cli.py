@@ -56,22 +56,33 @@ def cmd_track(args) -> int:
 
 
 def diagram_dot(sc) -> str:
-    """The tracking diagram in Graphviz, with node ids renumbered in order of
-    appearance so the text depends only on the diagram's structure."""
-    import re
-
+    """The tracking diagram in Graphviz (one level deep), normalized so that
+    the text depends only on the diagram's structure: Drake names nodes by
+    system ids, which depend on what the process built before."""
     from pydrake.geometry import Meshcat
 
     from .simulation import make_tracking_diagram
 
     ts = make_tracking_diagram(sc, Meshcat())
-    dot = ts.diagram.GetGraphvizString(max_depth=1)
+    return normalize_dot(ts.diagram.GetGraphvizString(max_depth=1))
+
+
+def normalize_dot(dot: str) -> str:
+    """Renumber ids (digraph _N, clusterN, sN) by first appearance; sort edges."""
+    import re
+
     ids = {}
 
     def renumber(m):
-        return ids.setdefault(m.group(0), f"s{len(ids)}")
+        return m.group(1) + ids.setdefault(m.group(2), str(len(ids)))
 
-    return re.sub(r"(?<![A-Za-z_])\d{6,}", renumber, dot)
+    dot = re.sub(r"\b(digraph _|cluster|s)(\d+)(?=[a-z:\s\[{]|$)", renumber, dot, flags=re.M)
+    lines = dot.splitlines()
+    edges = sorted(ln for ln in lines if "->" in ln)
+    out, it = [], iter(edges)
+    for ln in lines:
+        out.append(next(it) if "->" in ln else ln)
+    return "\n".join(out) + "\n"
 
 
 def cmd_diagram(args) -> int:
