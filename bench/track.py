@@ -1,0 +1,120 @@
+#!/usr/bin/env python
+"""Benchmark of the tracking run (run by hand):  python bench/track.py [--repeat N]
+
+In one run, side by side:
+  * wall time of the 1 s tracking simulation (estimator + eq. 25 controller in
+    Python, loggers on, no Meshcat) for point and hydroelastic contact;
+  * the same plant in the same grasp held by Drake's built-in PD-controlled
+    joint actuators (no Python in the loop): the cost floor of the plant;
+  * the per-call cost of the controller and of the estimator (median).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+from pydrake.multibody.plant import AddMultibodyPlant
+from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from rolldrake.grasp import load_grasp
+from rolldrake.hand import add_hand_and_objects, describe_hand, initial_state, resolve
+from rolldrake.scenario import load_scenario
+from rolldrake.simulation import initial_object_poses, make_tracking_diagram
+
+
+def tracking_wall(sc) -> float:
+    ts = make_tracking_diagram(sc, None)
+    sim = Simulator(ts.diagram)
+    ctx = ts.plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
+    ts.plant.SetPositionsAndVelocities(ctx, initial_state(ts.plant, ts.hand, ts.grasp, initial_object_poses(ts, sc)))
+    sim.Initialize()
+    t0 = time.perf_counter()
+    sim.AdvanceTo(sc.duration)
+    return time.perf_counter() - t0
+
+
+def pd_wall(sc) -> tuple[float, int]:
+    """The plant with the hand's joints held by built-in PD actuators pressing
+    the pads 1 mm into the discs (the grasp of the tracking run)."""
+    grasp = load_grasp(resolve(sc.grasp))
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(sc.plant, builder)
+    plant.mutable_gravity_field().set_gravity_vector(np.asarray(sc.gravity))
+    add_hand_and_objects(plant, sc.hand, sc.object_model, grasp)
+    for a in range(plant.num_actuators()):
+        plant.get_joint_actuator(JointActuatorIndex(a)).set_controller_gains(PdControllerGains(p=30.0, d=0.3))
+    plant.Finalize()
+    hand = describe_hand(plant, grasp)
+    poses = {o.name: (*o.position, 0.0) for o in grasp.objects}
+    x0 = initial_state(plant, hand, grasp, poses)
+    shrunk = [type(o)(o.name, o.radius - 0.001, o.mass, o.position) for o in grasp.objects]
+    g_in = type(grasp)(**{**grasp.__dict__, "objects": tuple(shrunk)})
+    x_press = initial_state(plant, hand, g_in, poses)
+    for f in hand.fingers:
+        inst = f.link2.model_instance()
+        q_des = x_press[list(f.joint_q)]
+        src = builder.AddSystem(ConstantVectorSource(np.r_[q_des, 0.0, 0.0]))
+        builder.Connect(src.get_output_port(), plant.get_desired_state_input_port(inst))
+    zero = builder.AddSystem(ConstantVectorSource(np.zeros(plant.num_actuators())))
+    builder.Connect(zero.get_output_port(), plant.get_actuation_input_port())
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    ctx = plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
+    plant.SetPositionsAndVelocities(ctx, x0)
+    sim.Initialize()
+    t0 = time.perf_counter()
+    sim.AdvanceTo(sc.duration)
+    wall = time.perf_counter() - t0
+    n_contacts = plant.get_contact_results_output_port().Eval(ctx)
+    n = n_contacts.num_point_pair_contacts() + n_contacts.num_hydroelastic_contacts()
+    return wall, n
+
+
+def per_call(sc, repeat=2000) -> tuple[float, float]:
+    ts = make_tracking_diagram(sc, None)
+    sim = Simulator(ts.diagram)
+    root = sim.get_mutable_context()
+    ctx = ts.plant.GetMyMutableContextFromRoot(root)
+    ts.plant.SetPositionsAndVelocities(ctx, initial_state(ts.plant, ts.hand, ts.grasp, initial_object_poses(ts, sc)))
+    sim.Initialize()
+    sim.AdvanceTo(0.3)
+    x = ts.plant.GetPositionsAndVelocities(ctx)
+    c_ctx = ts.controller.GetMyContextFromRoot(root)
+    out = ts.controller.tau_output.Allocate().get_mutable_value()
+
+    def med(fn):
+        for _ in range(50):
+            fn()
+        t = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            fn()
+            t.append(time.perf_counter() - t0)
+        return statistics.median(t)
+
+    return med(lambda: ts.controller._calc_tau(c_ctx, out)), med(lambda: ts.estimator.geometry(x))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    print(f"{'contact':<13} {'tracking [s]':>12} {'PD floor [s]':>12} {'ratio':>6} {'x real time':>11}  (1 s simulated, median of {args.repeat})")
+    for model in ("point", "hydroelastic"):
+        sc = load_scenario(contact_model=model)
+        track = statistics.median(tracking_wall(sc) for _ in range(args.repeat))
+        pd = [pd_wall(sc) for _ in range(args.repeat)]
+        floor = statistics.median(w for w, _ in pd)
+        print(f"{model:<13} {track:>12.3f} {floor:>12.3f} {track / floor:>6.2f} {sc.duration / track:>11.2f}  (PD run ends with {pd[0][1]} contacts)")
+    ctl, est = per_call(load_scenario())
+    print(f"controller _calc_tau per call: {ctl * 1e6:.1f} us (median); estimator geometry: {est * 1e6:.1f} us")
+
+
+if __name__ == "__main__":
+    main()
