@@ -30,7 +30,7 @@ class RollingController(LeafSystem):
     """Inputs `plant_state`, `geometry` (from ZetaEstimator), `zeta_desired`
     ([zeta_d, zeta_d_dot, zeta_d_ddot]); output `tau` (actuator order)."""
 
-    def __init__(self, plant, hand: HandModel, grasp, kp, kv, internal_force: InternalForce):
+    def __init__(self, plant, hand: HandModel, grasp, kp, kv, internal_force: InternalForce, control_period: float = 0.0):
         super().__init__()
         self._plant = plant
         self._ctx = plant.CreateDefaultContext()
@@ -42,9 +42,8 @@ class RollingController(LeafSystem):
         self._ixF, self._ixB = np.ix_(self._fv, self._fv), np.ix_(self._ov, self._ov)
         self._fobj = np.array([fc.object for fc in grasp.finger_contacts])
         self._R_f = np.array([grasp.objects[i].radius for i in self._fobj])
-        j = np.repeat(np.arange(n), 4)
-        self._bd_rows = 2 * j + np.tile([0, 0, 1, 1], n)
-        self._bd_cols = 2 * j + np.tile([0, 1, 0, 1], n)
+        j = np.repeat(np.arange(n), 4)  # flat indices of the 2x2 diagonal blocks
+        self._bd = (2 * j + np.tile([0, 0, 1, 1], n)) * 2 * n + 2 * j + np.tile([0, 1, 0, 1], n)
         self._force = internal_force
         self._world = plant.world_frame()
         self._mu = np.array([fc.friction for fc in grasp.finger_contacts])
@@ -58,7 +57,14 @@ class RollingController(LeafSystem):
         self.desired_input = self.DeclareVectorInputPort("zeta_desired", 3 * self._I_M)
         # (normal, tangential) components of the internal force at each finger contact
         self._f_int = self.DeclareDiscreteState(2 * self._n)
-        self.tau_output = self.DeclareVectorOutputPort("tau", plant.num_actuators(), self._calc_tau)
+        if control_period > 0:
+            # sampled: tau is computed every control_period and held (zero-order hold)
+            self._tau = self.DeclareDiscreteState(plant.num_actuators())
+            self.DeclareInitializationDiscreteUpdateEvent(self._update_tau)
+            self.DeclarePeriodicDiscreteUpdateEvent(control_period, 0.0, self._update_tau)
+            self.tau_output = self.DeclareStateOutputPort("tau", self._tau)
+        else:
+            self.tau_output = self.DeclareVectorOutputPort("tau", plant.num_actuators(), self._calc_tau)
         self.internal_force_output = self.DeclareVectorOutputPort(
             "internal_force", BasicVector(2 * self._n), self._calc_internal, {self.discrete_state_ticket(self._f_int)}
         )
@@ -74,7 +80,7 @@ class RollingController(LeafSystem):
         M and h = C v - tau_g come from the plant. J_F (eq. 23) of each
         finger's contact material point is that of a planar revolute chain,
         [z x (P - o1), z x (P - o2)], built from the joint origins; it equals
-        the plant's CalcJacobianTranslationalVelocity (tests/test_controller.py)."""
+        the plant's CalcJacobianTranslationalVelocity (tests/test_sim.py)."""
         plant, ctx = self._plant, self._ctx
         plant.SetPositionsAndVelocities(ctx, x)
         M = plant.CalcMassMatrix(ctx)
@@ -83,23 +89,27 @@ class RollingController(LeafSystem):
         h_F, h_B = h[self._fv], h[self._ov]
         P, o1, o2 = geom.contact_W, geom.o1, geom.o2
         d1, d2 = P - o1, P - o2
-        # 2x2 blocks J_j = [perp(d1), perp(d2)] and their inverses
-        J = np.empty((len(P), 2, 2))
-        J[:, 0, 0], J[:, 1, 0] = -d1[:, 1], d1[:, 0]
-        J[:, 0, 1], J[:, 1, 1] = -d2[:, 1], d2[:, 0]
-        J_F = self._blockdiag(J)
-        Jinv = self._blockdiag(np.linalg.inv(J))
+        # 2x2 blocks J_j = [perp(d1), perp(d2)] = [[-d1y, -d2y], [d1x, d2x]]
+        # and J_j^-1 = [[d2x, d2y], [-d1x, -d1y]] / (d1 x d2)
+        J_F = np.zeros((2 * self._n, 2 * self._n))
+        J_F.flat[self._bd] = np.column_stack([-d1[:, 1], -d2[:, 1], d1[:, 0], d2[:, 0]]).ravel()
+        det = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+        Jinv = np.zeros_like(J_F)
+        Jinv.flat[self._bd] = (np.column_stack([d2[:, 0], d2[:, 1], -d1[:, 0], -d1[:, 1]]) / det[:, None]).ravel()
         w1 = geom.theta_dot[0::2]
         w2 = w1 + geom.theta_dot[1::2]  # link-2 angular rate psi_dot
-        Jdot_thdot = -(w1**2)[:, None] * (o2 - o1) - (w2**2)[:, None] * d2
-        r_dot = self._R_f[:, None] * w2[:, None] * geom.pad_dir  # r = R u, u_dot = psi_dot e(psi)
-        omega = geom.pdot_B[2::3][self._fobj]
-        Ddot_pdot = omega[:, None] * np.column_stack([-r_dot[:, 1], r_dot[:, 0]])
-        a = (Ddot_pdot - Jdot_thdot).ravel()  # D_LB_dot p_B_dot - J_F_dot theta_dot
+        # a = D_LB_dot p_B_dot - J_F_dot theta_dot: r = R u with u_dot = psi_dot e(psi),
+        # D_dot p_dot = omega (-r_dot_y, r_dot_x); J_dot theta_dot = -w1^2 (o2 - o1) - w2^2 (P - o2)
+        k = self._R_f * w2 * geom.pdot_B[2::3][self._fobj]
+        a = (
+            k[:, None] * np.column_stack([-geom.pad_dir[:, 1], geom.pad_dir[:, 0]])
+            + (w1 * w1)[:, None] * (o2 - o1)
+            + (w2 * w2)[:, None] * d2
+        ).ravel()
         D_LB, B = geom.D_LB, geom.B
-        JinvD = Jinv @ D_LB
         DB = D_LB @ B
-        Mbar = B.T @ M_B @ B + (JinvD @ B).T @ M_F @ (JinvD @ B)
+        JDB = Jinv @ DB  # J_F^-1 D_LB B
+        Mbar = B.T @ M_B @ B + JDB.T @ M_F @ JDB
         hbar = B.T @ h_B + DB.T @ (Jinv.T @ (M_F @ (Jinv @ a) + h_F))
         I_M = self._I_M
         zd, zd_dot, zd_ddot = desired[:I_M], desired[I_M : 2 * I_M], desired[2 * I_M :]
@@ -108,11 +118,6 @@ class RollingController(LeafSystem):
         W_pinv = W.T @ np.linalg.inv(W @ W.T)
         return J_F, W, W_pinv, W_pinv @ F, (M_B, h_B)
 
-    def _blockdiag(self, blocks):
-        out = np.zeros((2 * len(blocks), 2 * len(blocks)))
-        out[self._bd_rows, self._bd_cols] = blocks.ravel()
-        return out
-
     def _internal_world(self, local, geom):
         n_dir = -geom.u  # contact normals, into the objects
         t_dir = np.column_stack([-n_dir[:, 1], n_dir[:, 0]])
@@ -120,6 +125,13 @@ class RollingController(LeafSystem):
         return (ln[:, :1] * n_dir + ln[:, 1:] * t_dir).ravel()
 
     def _calc_tau(self, context, output):
+        output.SetFromVector(self.tau(context))
+
+    def _update_tau(self, context, discrete_state):
+        discrete_state.get_mutable_vector(self._tau).SetFromVector(self.tau(context))
+
+    def tau(self, context) -> np.ndarray:
+        """Eq. 25 for the current inputs, in actuator order."""
         x = self.state_input.Eval(context)
         geom = self.geometry_input.Eval(context)
         J_F, W, W_pinv, f_0, _ = self.terms(x, geom, self.desired_input.Eval(context))
@@ -128,7 +140,7 @@ class RollingController(LeafSystem):
         tau_f = J_F.T @ f_cmd
         u = np.zeros(self._plant.num_actuators())
         u[self._act_of_fv] = tau_f
-        output.SetFromVector(u)
+        return u
 
     def _calc_internal(self, context, output):
         output.SetFromVector(context.get_discrete_state(self._f_int).value())

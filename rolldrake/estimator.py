@@ -9,7 +9,6 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
-from .constraints import contact_block
 from .grasp import Grasp
 from .hand import HandModel
 from .motion import selection_matrix
@@ -58,10 +57,28 @@ class ZetaEstimator(LeafSystem):
         self._l1 = np.array([f.l1 for f in hand.fingers])[:, None]
         self._fobj = np.array([fc.object for fc in grasp.finger_contacts])
         self._R = np.array([o.radius for o in grasp.objects])
-        self._pairs = [(oc.i, oc.l) for oc in grasp.object_contacts]
-        m, r = grasp.m, grasp.r
+        self._pi = np.array([oc.i for oc in grasp.object_contacts], dtype=int)
+        self._pl = np.array([oc.l for oc in grasp.object_contacts], dtype=int)
+        m, r, n = grasp.m, grasp.r, grasp.n
         self._rhs = np.vstack([np.zeros((2 * r, self._I_M)), np.eye(self._I_M)])
+        # S = [D_O; E_B] (eq. 5 with E_L = 0); the D_O rows are written in place
         self._S = np.vstack([np.zeros((2 * r, 3 * m)), E_B])
+        # flat indices of the non-constant entries of D_LB (2n x 3m) and D_O in S:
+        # block [[1, 0, -y], [0, 1, x]] at rows 2j.., columns 3i..
+        cols = 3 * m
+        j, i = np.arange(n), self._fobj
+        self._lb_one = np.r_[2 * j * cols + 3 * i, (2 * j + 1) * cols + 3 * i + 1]
+        self._lb_y = 2 * j * cols + 3 * i + 2
+        self._lb_x = (2 * j + 1) * cols + 3 * i + 2
+        t = np.arange(r)
+        self._o_one_i = np.r_[2 * t * cols + 3 * self._pi, (2 * t + 1) * cols + 3 * self._pi + 1]
+        self._o_one_l = np.r_[2 * t * cols + 3 * self._pl, (2 * t + 1) * cols + 3 * self._pl + 1]
+        self._o_y = np.r_[2 * t * cols + 3 * self._pi + 2, 2 * t * cols + 3 * self._pl + 2]
+        self._o_x = np.r_[(2 * t + 1) * cols + 3 * self._pi + 2, (2 * t + 1) * cols + 3 * self._pl + 2]
+        self._S.flat[self._o_one_i] = 1.0
+        self._S.flat[self._o_one_l] = -1.0
+        self._Ri, self._Rl = self._R[self._pi, None], self._R[self._pl, None]
+        self._shape_LB = (2 * n, cols)
         self.state_input = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
         self.geometry_output = self.DeclareAbstractOutputPort(
             "geometry", lambda: AbstractValue.Make(None), self._calc_geometry
@@ -81,19 +98,18 @@ class ZetaEstimator(LeafSystem):
         u = np.column_stack([pad_dir[:, 1], -pad_dir[:, 0]])  # -(pad normal)
         r = self._R[self._fobj, None] * u
         P = c[self._fobj] + r
-        n, m = len(psi), len(c)
-        D_LB = np.zeros((2 * n, 3 * m))
-        for j, i in enumerate(self._fobj):
-            D_LB[2 * j : 2 * j + 2, 3 * i : 3 * i + 3] = contact_block(r[j])
-        D_O = np.zeros((2 * len(self._pairs), 3 * m))
-        n_O = np.zeros((len(self._pairs), 2))
-        for t, (i, l) in enumerate(self._pairs):
-            d = c[i] - c[l]
-            n_O[t] = d / np.hypot(d[0], d[1])
-            D_O[2 * t : 2 * t + 2, 3 * i : 3 * i + 3] = contact_block(-self._R[i] * n_O[t])
-            D_O[2 * t : 2 * t + 2, 3 * l : 3 * l + 3] = -contact_block(self._R[l] * n_O[t])
+        D_LB = np.zeros(self._shape_LB)
+        D_LB.flat[self._lb_one] = 1.0
+        D_LB.flat[self._lb_y] = -r[:, 1]
+        D_LB.flat[self._lb_x] = r[:, 0]
+        d = c[self._pi] - c[self._pl]
+        n_O = d / np.sqrt((d * d).sum(axis=1))[:, None]
+        # object i sees the contact at -R_i n_O, object l at +R_l n_O; the l block is negated
+        r_i, r_l = -self._Ri * n_O, self._Rl * n_O
         S = self._S.copy()
-        S[: D_O.shape[0]] = D_O
+        S.flat[self._o_y] = np.r_[-r_i[:, 1], r_l[:, 1]]
+        S.flat[self._o_x] = np.r_[r_i[:, 0], -r_l[:, 0]]
+        D_O = S[: 2 * len(d)]
         B = np.linalg.solve(S, self._rhs)  # eq. 6 with E_L = 0: [D_O; E_B] B = [0; I]
         return GraspGeometry(
             p_B=p_B,

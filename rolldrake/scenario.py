@@ -27,7 +27,7 @@ class InternalForce:
     """
 
     mode: str = "qp"
-    min_normal: float = 2.0
+    min_normal: float = 4.0
     friction_margin: float = 0.6
     period: float = 0.02
 
@@ -54,7 +54,10 @@ class Scenario:
     internal_force: InternalForce = field(default_factory=InternalForce)
     gravity: list[float] = field(default_factory=lambda: [0.0, -9.81, 0.0])
     plant: MultibodyPlantConfig = field(default_factory=_default_plant)
-    log_period: float = 0.002
+    # 0: eq. 25 is evaluated at every plant step (no delay); > 0: sampled
+    # every control_period s and held
+    control_period: float = 0.002
+    log_period: float = 0.004
     # a run fails (non-zero exit) when a contact carries no force, slips
     # faster than this, or a zeta error exceeds divergence_error
     slip_threshold: float = 0.01
@@ -105,6 +108,8 @@ def _validate(sc: Scenario, path: Path) -> None:
         fail("gravity", f"expected 3 components, got {len(sc.gravity)}")
     if sc.plant.contact_model not in ("point", "hydroelastic", "hydroelastic_with_fallback"):
         fail("plant.contact_model", f"must be point or hydroelastic, got {sc.plant.contact_model!r}")
+    if not (math.isfinite(sc.control_period) and sc.control_period >= 0):
+        fail("control_period", f"must be >= 0, got {sc.control_period}")
     if not sc.plant.time_step > 0:
         fail("plant.time_step", "the tracking run needs a discrete plant (time_step > 0)")
     f = sc.internal_force

@@ -79,7 +79,7 @@ def make_tracking_diagram(sc: Scenario, meshcat: Meshcat | None = None) -> Track
 
     estimator = builder.AddNamedSystem("zeta_estimator", ZetaEstimator(plant, hand, grasp, zeta))
     controller = builder.AddNamedSystem(
-        "eq25_controller", RollingController(plant, hand, grasp, sc.kp, sc.kv, sc.internal_force)
+        "eq25_controller", RollingController(plant, hand, grasp, sc.kp, sc.kv, sc.internal_force, sc.control_period)
     )
     monitor = builder.AddNamedSystem("contact_monitor", ContactMonitor(plant, scene_graph, hand, grasp))
     source = builder.AddNamedSystem(
@@ -108,7 +108,7 @@ def make_tracking_diagram(sc: Scenario, meshcat: Meshcat | None = None) -> Track
     visualizer = None
     if meshcat is not None:
         visualizer = MeshcatVisualizer.AddToBuilder(
-            builder, scene_graph, meshcat, MeshcatVisualizerParams(role=Role.kIllustration, publish_period=1 / 60)
+            builder, scene_graph, meshcat, MeshcatVisualizerParams(role=Role.kIllustration, publish_period=1 / 30)
         )
     diagram = builder.Build()
     diagram.set_name("rolldrake_tracking")
@@ -176,7 +176,11 @@ def simulate_tracking(sc: Scenario, out_dir: Path, meshcat: Meshcat | None = Non
     wall0 = time.perf_counter()
     checked = 0
     for k in range(1, steps + 1):
-        simulator.AdvanceTo(min(sc.duration, k * chunk))
+        try:
+            simulator.AdvanceTo(min(sc.duration, k * chunk))
+        except RuntimeError as e:  # e.g. NaN torques once the state has blown up
+            failure, t_fail = f"diverged at t = {root.get_time():.3f} s: {' '.join(str(e).split())}", root.get_time()
+            break
         failure, checked = _check(ts, root, sc, checked)
         if progress:
             _progress(k / steps, root.get_time(), time.perf_counter() - wall0)

@@ -12,7 +12,7 @@ kp: [1000, 1000, 1000, 1000]
 kv: [20, 20, 20, 20]
 internal_force:
   mode: qp
-  min_normal: 2.0
+  min_normal: 4.0
   friction_margin: 0.6
   period: 0.02
 gravity: [0, -9.81, 0]
@@ -20,7 +20,8 @@ plant:
   time_step: 0.001
   contact_model: point
   discrete_contact_approximation: sap
-log_period: 0.002
+control_period: 0.002   # eq. 25 sampled at 500 Hz and held (0: every plant step)
+log_period: 0.004          # a multiple of control_period: loggers reuse its geometry
 slip_threshold: 0.01
 divergence_error: 0.05
 settle_time: 0.02
