@@ -42,8 +42,7 @@ class RollingController(LeafSystem):
         self._ixF, self._ixB = np.ix_(self._fv, self._fv), np.ix_(self._ov, self._ov)
         self._fobj = np.array([fc.object for fc in grasp.finger_contacts])
         self._R_f = np.array([grasp.objects[i].radius for i in self._fobj])
-        j = np.repeat(np.arange(n), 4)  # flat indices of the 2x2 diagonal blocks
-        self._bd = (2 * j + np.tile([0, 0, 1, 1], n)) * 2 * n + 2 * j + np.tile([0, 1, 0, 1], n)
+        self._nu = plant.num_actuators()
         self._force = internal_force
         self._world = plant.world_frame()
         self._mu = np.array([fc.friction for fc in grasp.finger_contacts])
@@ -75,12 +74,13 @@ class RollingController(LeafSystem):
 
     # --- eq. 25-26 -------------------------------------------------------
     def terms(self, x, geom, desired):
-        """Everything eq. 25 needs at state x: returns (J_F, W, W_pinv, f_0, (M_B, h_B)).
+        """What eq. 25 needs at state x: (J, W, F, (M_B, h_B)).
 
-        M and h = C v - tau_g come from the plant. J_F (eq. 23) of each
-        finger's contact material point is that of a planar revolute chain,
-        [z x (P - o1), z x (P - o2)], built from the joint origins; it equals
-        the plant's CalcJacobianTranslationalVelocity (tests/test_sim.py)."""
+        J holds the n 2x2 diagonal blocks of J_F (eq. 23): for the contact
+        material point P of finger j, [z x (P - o1), z x (P - o2)] from the
+        joint origins, equal to the plant's CalcJacobianTranslationalVelocity
+        (tests/test_sim.py). W = B^T D_LB^T; F is eq. 26. M and h = C v - tau_g
+        come from the plant."""
         plant, ctx = self._plant, self._ctx
         plant.SetPositionsAndVelocities(ctx, x)
         M = plant.CalcMassMatrix(ctx)
@@ -89,40 +89,37 @@ class RollingController(LeafSystem):
         h_F, h_B = h[self._fv], h[self._ov]
         P, o1, o2 = geom.contact_W, geom.o1, geom.o2
         d1, d2 = P - o1, P - o2
-        # 2x2 blocks J_j = [perp(d1), perp(d2)] = [[-d1y, -d2y], [d1x, d2x]]
-        # and J_j^-1 = [[d2x, d2y], [-d1x, -d1y]] / (d1 x d2)
-        J_F = np.zeros((2 * self._n, 2 * self._n))
-        J_F.flat[self._bd] = np.column_stack([-d1[:, 1], -d2[:, 1], d1[:, 0], d2[:, 0]]).ravel()
-        det = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
-        Jinv = np.zeros_like(J_F)
-        Jinv.flat[self._bd] = (np.column_stack([d2[:, 0], d2[:, 1], -d1[:, 0], -d1[:, 1]]) / det[:, None]).ravel()
+        n = len(P)
+        # J_j = [[-d1y, -d2y], [d1x, d2x]],  J_j^-1 = [[d2x, d2y], [-d1x, -d1y]] / (d1 x d2)
+        J = np.empty((n, 2, 2))
+        J[:, 0, 0], J[:, 0, 1], J[:, 1, 0], J[:, 1, 1] = -d1[:, 1], -d2[:, 1], d1[:, 0], d2[:, 0]
+        det = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])[:, None]
+        Ji = np.empty((n, 2, 2))
+        Ji[:, 0, :], Ji[:, 1, :] = d2 / det, -d1 / det
         w1 = geom.theta_dot[0::2]
         w2 = w1 + geom.theta_dot[1::2]  # link-2 angular rate psi_dot
         # a = D_LB_dot p_B_dot - J_F_dot theta_dot: r = R u with u_dot = psi_dot e(psi),
         # D_dot p_dot = omega (-r_dot_y, r_dot_x); J_dot theta_dot = -w1^2 (o2 - o1) - w2^2 (P - o2)
-        k = self._R_f * w2 * geom.pdot_B[2::3][self._fobj]
-        a = (
-            k[:, None] * np.column_stack([-geom.pad_dir[:, 1], geom.pad_dir[:, 0]])
-            + (w1 * w1)[:, None] * (o2 - o1)
-            + (w2 * w2)[:, None] * d2
-        ).ravel()
+        k = (self._R_f * w2 * geom.pdot_B[2::3][self._fobj])[:, None]
+        a = k * (geom.pad_dir @ self._PERP) + (w1 * w1)[:, None] * (o2 - o1) + (w2 * w2)[:, None] * d2
         D_LB, B = geom.D_LB, geom.B
         DB = D_LB @ B
-        JDB = Jinv @ DB  # J_F^-1 D_LB B
+        JDB = (Ji @ DB.reshape(n, 2, -1)).reshape(2 * n, -1)  # J_F^-1 D_LB B
         Mbar = B.T @ M_B @ B + JDB.T @ M_F @ JDB
-        hbar = B.T @ h_B + DB.T @ (Jinv.T @ (M_F @ (Jinv @ a) + h_F))
+        y = M_F @ (Ji @ a[:, :, None]).reshape(-1) + h_F
+        hbar = B.T @ h_B + DB.T @ (Ji.transpose(0, 2, 1) @ y.reshape(n, 2, 1)).reshape(-1)
         I_M = self._I_M
         zd, zd_dot, zd_ddot = desired[:I_M], desired[I_M : 2 * I_M], desired[2 * I_M :]
         F = Mbar @ (zd_ddot - self._kv * (geom.zeta_dot - zd_dot) - self._kp * (geom.zeta - zd)) + hbar
-        W = DB.T  # B^T D_LB^T
-        W_pinv = W.T @ np.linalg.inv(W @ W.T)
-        return J_F, W, W_pinv, W_pinv @ F, (M_B, h_B)
+        return J, DB.T, F, (M_B, h_B)
+
+    _PERP = np.array([[0.0, 1.0], [-1.0, 0.0]])  # v @ _PERP = (-v_y, v_x)
 
     def _internal_world(self, local, geom):
-        n_dir = -geom.u  # contact normals, into the objects
-        t_dir = np.column_stack([-n_dir[:, 1], n_dir[:, 0]])
+        """World contact forces from (normal, tangential) components; the
+        normal is -u (into the object), the tangent perp(normal)."""
         ln = local.reshape(-1, 2)
-        return (ln[:, :1] * n_dir + ln[:, 1:] * t_dir).ravel()
+        return (geom.u * -ln[:, :1] + (geom.u @ self._PERP) * -ln[:, 1:]).ravel()
 
     def _calc_tau(self, context, output):
         output.SetFromVector(self.tau(context))
@@ -131,15 +128,16 @@ class RollingController(LeafSystem):
         discrete_state.get_mutable_vector(self._tau).SetFromVector(self.tau(context))
 
     def tau(self, context) -> np.ndarray:
-        """Eq. 25 for the current inputs, in actuator order."""
+        """Eq. 25 for the current inputs, in actuator order:
+        f_CB = W^+ F + (I - W^+ W) f_int,  W^+ = W^T (W W^T)^-1, tau = J_F^T f_CB."""
         x = self.state_input.Eval(context)
         geom = self.geometry_input.Eval(context)
-        J_F, W, W_pinv, f_0, _ = self.terms(x, geom, self.desired_input.Eval(context))
+        J, W, F, _ = self.terms(x, geom, self.desired_input.Eval(context))
         f_int = self._internal_world(context.get_discrete_state(self._f_int).value(), geom)
-        f_cmd = f_0 + f_int - W_pinv @ (W @ f_int)  # N_B k_B: the part of f_int in Ker W
-        tau_f = J_F.T @ f_cmd
-        u = np.zeros(self._plant.num_actuators())
-        u[self._act_of_fv] = tau_f
+        Y = np.linalg.solve(W @ W.T, np.column_stack([F, W @ f_int]))
+        f_cmd = f_int + W.T @ (Y[:, 0] - Y[:, 1])
+        u = np.empty(self._nu)
+        u[self._act_of_fv] = (J.transpose(0, 2, 1) @ f_cmd.reshape(-1, 2, 1)).reshape(-1)
         return u
 
     def _calc_internal(self, context, output):
@@ -151,7 +149,8 @@ class RollingController(LeafSystem):
         between objects all have normal component >= min_normal and lie in
         the cone of friction friction_margin * mu. Returns local components
         (normal, tangential) per finger contact, or None if infeasible."""
-        J_F, W, W_pinv, f_0, (M_B, h_B) = self.terms(x, geom, desired)
+        J, W, F, (M_B, h_B) = self.terms(x, geom, desired)
+        f_0 = W.T @ np.linalg.solve(W @ W.T, F)  # (B^T D_LB^T)^+ F
         _, _, Vt = np.linalg.svd(W)
         N = Vt[W.shape[0] :].T  # orthonormal basis of Ker W (N_B)
         D_LB, D_O = geom.D_LB, geom.D_O
@@ -183,7 +182,7 @@ class RollingController(LeafSystem):
             return None
         f_int = N @ result.GetSolution(k)
         n_dir = -geom.u
-        t_dir = np.column_stack([-n_dir[:, 1], n_dir[:, 0]])
+        t_dir = n_dir @ self._PERP
         fi = f_int.reshape(-1, 2)
         return np.column_stack([(fi * n_dir).sum(1), (fi * t_dir).sum(1)]).ravel()
 

@@ -151,13 +151,16 @@ class RunResult:
     failure: str | None
 
 
-def simulate_tracking(sc: Scenario, out_dir: Path, meshcat: Meshcat | None = None, progress=True) -> RunResult:
+def simulate_tracking(sc: Scenario, out_dir: Path, meshcat: Meshcat | None = None, progress=None) -> RunResult:
     """Run the tracking simulation and write its outputs into out_dir.
 
+    A progress bar goes to stderr when it is a terminal (or progress=True).
     Stops early, keeping the logs written so far, when a contact is lost,
     slips faster than slip_threshold, or the zeta error diverges."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    if progress is None:
+        progress = sys.stderr.isatty()
     own_meshcat = meshcat is None
     if own_meshcat:
         meshcat = Meshcat()

@@ -103,7 +103,7 @@ def test_controller_jacobian_equals_plant_jacobian():
     x = initial_state(ts.plant, ts.hand, ts.grasp, initial_object_poses(ts, sc))
     x[ts.plant.num_positions() :] = rng.normal(scale=0.5, size=ts.plant.num_velocities())
     geom = ts.estimator.geometry(x)
-    J_F, *_ = ts.controller.terms(x, geom, np.zeros(12))
+    J, *_ = ts.controller.terms(x, geom, np.zeros(12))
     plant = ts.plant
     ctx = plant.CreateDefaultContext()
     plant.SetPositionsAndVelocities(ctx, x)
@@ -111,7 +111,7 @@ def test_controller_jacobian_equals_plant_jacobian():
     for j, f in enumerate(ts.hand.fingers):
         p = np.array([[geom.pad_s[j]], [0.0], [0.0]])
         Jv = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, f.link2.body_frame(), p, W, W)
-        assert np.allclose(J_F[2 * j : 2 * j + 2, 2 * j : 2 * j + 2], Jv[:2, list(f.joint_v)], atol=1e-12)
+        assert np.allclose(J[j], Jv[:2, list(f.joint_v)], atol=1e-12)
         X = plant.EvalBodyPoseInWorld(ctx, f.link2)
         assert np.allclose(X.multiply(p[:, 0])[:2], geom.contact_W[j], atol=1e-12)
 
@@ -129,7 +129,9 @@ def test_internal_force_command_keeps_forces_in_cones():
     c = ts.controller
     local = c.internal_force_qp(x, geom, desired)
     assert local is not None
-    J_F, W, W_pinv, f_0, (M_B, h_B) = c.terms(x, geom, desired)
+    J, W, F, (M_B, h_B) = c.terms(x, geom, desired)
+    f_0 = W.T @ np.linalg.solve(W @ W.T, F)
+    assert np.allclose(W @ f_0, F)  # f_0 produces the commanded zeta force
     f_int = c._internal_world(local, geom)
     assert np.allclose(W @ f_int, 0, atol=1e-8)  # internal: produces no zeta force
     f = f_0 + f_int
