@@ -26,9 +26,8 @@ def _solver() -> ClpSolver:
 
 @dataclass
 class Block:
-    """maximize c.x  s.t.  A_eq x = b_eq,  A_in x >= b_in,  lb <= x <= ub.
-
-    `stacked(b_eqs)` is one block holding copies with other right-hand sides."""
+    """maximize c.x  s.t.  A_eq x = b_eq,  A_in x >= b_in,  lb <= x <= ub,
+    repeated `copies` times with b_eq[k] for copy k (then b_eq is 2-D)."""
 
     A_eq: np.ndarray
     b_eq: np.ndarray
@@ -37,38 +36,27 @@ class Block:
     lb: np.ndarray
     ub: np.ndarray
     c: np.ndarray
+    copies: int = 1
 
     @property
     def size(self) -> int:
-        return self.lb.shape[0]
+        return self.copies * self.lb.shape[0]
+
+    @property
+    def rows(self) -> int:
+        return self.copies * (self.A_eq.shape[0] + self.A_in.shape[0])
 
     def stacked(self, b_eqs: np.ndarray) -> list["Block"]:
-        """Copies of this block, copy k with b_eq = b_eqs[k], written as few
-        block-diagonal blocks of at most _CHUNK_ENTRIES dense entries."""
-        rows = self.A_eq.shape[0] + self.A_in.shape[0]
-        per = max(1, int(np.sqrt(_CHUNK_ENTRIES / max(rows * self.size, 1))))
-        return [self._copies(b_eqs[k : k + per]) for k in range(0, len(b_eqs), per)]
+        """Copies of this block, copy k with b_eq = b_eqs[k], grouped so that a
+        group's dense block-diagonal matrix has at most _CHUNK_ENTRIES entries."""
+        per = max(1, int(np.sqrt(_CHUNK_ENTRIES / max(self.rows * self.size, 1))))
+        return [
+            Block(self.A_eq, b_eqs[k : k + per], self.A_in, self.b_in, self.lb, self.ub, self.c, len(b_eqs[k : k + per]))
+            for k in range(0, len(b_eqs), per)
+        ]
 
-    def _copies(self, b_eqs: np.ndarray) -> "Block":
-        n = len(b_eqs)
-        return Block(
-            A_eq=_block_diag_copies(self.A_eq, n),
-            b_eq=np.ravel(b_eqs),
-            A_in=_block_diag_copies(self.A_in, n),
-            b_in=np.tile(self.b_in, n),
-            lb=np.tile(self.lb, n),
-            ub=np.tile(self.ub, n),
-            c=np.tile(self.c, n),
-        )
-
-
-def _block_diag_copies(M: np.ndarray, n: int) -> np.ndarray:
-    """kron(I_n, M) written directly."""
-    r, c = M.shape
-    out = np.zeros((n, r, n, c))
-    k = np.arange(n)
-    out[k, :, k, :] = M
-    return out.reshape(n * r, n * c)
+    def tiled(self, v: np.ndarray) -> np.ndarray:
+        return np.tile(v, self.copies) if self.copies > 1 else v
 
 
 class LPStatus:
@@ -101,7 +89,7 @@ _CACHE_MAX_ENTRIES = 20_000
 
 def _solve_program(chunk: list[Block]):
     A, lo, hi = _chunk_matrix(chunk)
-    key = tuple((b.A_eq.shape, b.A_in.shape, b.size) for b in chunk)
+    key = tuple((b.A_eq.shape, b.A_in.shape, b.copies) for b in chunk)
     cached = _CACHE.pop(key, None)
     if cached is None:
         cached = _build(A.shape[1], A, lo, hi)
@@ -114,8 +102,8 @@ def _solve_program(chunk: list[Block]):
         while len(_CACHE) > _CACHE_SIZE:
             _CACHE.pop(next(iter(_CACHE)))
     prog, linear, bbox, cost = cached
-    bbox.evaluator().set_bounds(np.concatenate([b.lb for b in chunk]), np.concatenate([b.ub for b in chunk]))
-    cost.evaluator().UpdateCoefficients(-np.concatenate([b.c for b in chunk]), 0.0)
+    bbox.evaluator().set_bounds(np.concatenate([b.tiled(b.lb) for b in chunk]), np.concatenate([b.tiled(b.ub) for b in chunk]))
+    cost.evaluator().UpdateCoefficients(-np.concatenate([b.tiled(b.c) for b in chunk]), 0.0)
     result = _solver().Solve(prog)
     status = result.get_solution_result()
     if status == SolutionResult.kSolutionFound:
@@ -133,11 +121,11 @@ def _chunks(blocks: list[Block]) -> list[list[Block]]:
     """Consecutive blocks grouped so each dense chunk stays below _CHUNK_ENTRIES."""
     chunks, current, rows, cols = [], [], 0, 0
     for b in blocks:
-        r = rows + b.A_eq.shape[0] + b.A_in.shape[0]
+        r = rows + b.rows
         if current and r * (cols + b.size) > _CHUNK_ENTRIES:
             chunks.append(current)
             current, rows, cols = [], 0, 0
-            r = b.A_eq.shape[0] + b.A_in.shape[0]
+            r = b.rows
         current.append(b)
         rows, cols = r, cols + b.size
     chunks.append(current)
@@ -154,17 +142,21 @@ def _build(total, A, lo, hi):
 
 
 def _chunk_matrix(blocks):
-    """Dense block-diagonal rows of a chunk: equality rows (lo = hi), then >= rows."""
-    rows = sum(b.A_eq.shape[0] + b.A_in.shape[0] for b in blocks)
+    """Dense block-diagonal rows of a chunk: per copy, equality rows (lo = hi)
+    then >= rows."""
+    rows = sum(b.rows for b in blocks)
     A = np.zeros((rows, sum(b.size for b in blocks)))
     lo, hi = np.empty(rows), np.empty(rows)
     r = c = 0
     for b in blocks:
-        ne, ni = b.A_eq.shape[0], b.A_in.shape[0]
-        A[r : r + ne, c : c + b.size] = b.A_eq
-        A[r + ne : r + ne + ni, c : c + b.size] = b.A_in
-        lo[r : r + ne] = hi[r : r + ne] = b.b_eq
-        lo[r + ne : r + ne + ni] = b.b_in
-        hi[r + ne : r + ne + ni] = np.inf
-        r, c = r + ne + ni, c + b.size
+        n, ne, ni, nv = b.copies, b.A_eq.shape[0], b.A_in.shape[0], b.lb.shape[0]
+        view = A[r : r + b.rows, c : c + b.size].reshape(n, ne + ni, n, nv)
+        k = np.arange(n)
+        view[k, :ne, k, :] = b.A_eq
+        view[k, ne:, k, :] = b.A_in
+        lv, hv = lo[r : r + b.rows].reshape(n, ne + ni), hi[r : r + b.rows].reshape(n, ne + ni)
+        lv[:, :ne] = hv[:, :ne] = b.b_eq
+        lv[:, ne:] = b.b_in
+        hv[:, ne:] = np.inf
+        r, c = r + b.rows, c + b.size
     return A, lo, hi

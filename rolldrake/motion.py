@@ -80,7 +80,10 @@ def motion(grasp: Grasp, cm: ConstraintMatrices, I_M: int) -> Motion:
     if len(zeta) != I_M:
         raise GraspError(f"{grasp.source}: zeta: has {len(zeta)} coordinates, the grasp has I_M = {I_M}")
     rhs = np.vstack([np.zeros((cm.D_O.shape[0], I_M)), np.eye(I_M)])
-    B, _, rank_S, _ = np.linalg.lstsq(S, rhs, rcond=RANK_RTOL)
+    if S.shape[0] == S.shape[1] and numerical_rank(S).rank == S.shape[1]:
+        B, rank_S = np.linalg.solve(S, rhs), S.shape[1]  # square: rank D_O = rows of D_O
+    else:
+        B, _, rank_S, _ = np.linalg.lstsq(S, rhs, rcond=RANK_RTOL)
     if rank_S < S.shape[1]:
         raise GraspError(
             f"{grasp.source}: zeta: [-D_L D_B; E_L E_B] is not full column rank "
