@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.solvers import MathematicalProgram, Solve
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.solvers import ClarabelSolver, MathematicalProgram
+from pydrake.systems.framework import LeafSystem
 
 from .hand import HandModel
 from .scenario import InternalForce
@@ -64,13 +64,12 @@ class RollingController(LeafSystem):
             self.tau_output = self.DeclareStateOutputPort("tau", self._tau)
         else:
             self.tau_output = self.DeclareVectorOutputPort("tau", plant.num_actuators(), self._calc_tau)
-        self.internal_force_output = self.DeclareVectorOutputPort(
-            "internal_force", BasicVector(2 * self._n), self._calc_internal, {self.discrete_state_ticket(self._f_int)}
-        )
+        self.internal_force_output = self.DeclareStateOutputPort("internal_force", self._f_int)
         if internal_force.mode == "qp":
             self.DeclareInitializationDiscreteUpdateEvent(self._update_internal_force)
             self.DeclarePeriodicDiscreteUpdateEvent(internal_force.period, 0.0, self._update_internal_force)
         self.qp_failures = 0
+        self._qp, self._qp_solver = None, ClarabelSolver()
 
     # --- eq. 25-26 -------------------------------------------------------
     def terms(self, x, geom, desired):
@@ -140,9 +139,6 @@ class RollingController(LeafSystem):
         u[self._act_of_fv] = (J.transpose(0, 2, 1) @ f_cmd.reshape(-1, 2, 1)).reshape(-1)
         return u
 
-    def _calc_internal(self, context, output):
-        output.SetFromVector(context.get_discrete_state(self._f_int).value())
-
     # --- internal-force command --------------------------------------------
     def internal_force_qp(self, x, geom, desired):
         """Smallest N_B k_B such that f_CB = f_0 + N_B k_B and the eq. 11 force
@@ -173,14 +169,18 @@ class RollingController(LeafSystem):
         for t_idx in range(len(geom.n_O)):
             n_li = geom.n_O[t_idx]
             cone(C[2 * t_idx : 2 * t_idx + 2] @ N, C[2 * t_idx : 2 * t_idx + 2] @ f_0 + c[2 * t_idx : 2 * t_idx + 2], n_li, self._mu_O[t_idx])
-        prog = MathematicalProgram()
-        k = prog.NewContinuousVariables(N.shape[1], "k")
-        prog.AddLinearConstraint(np.array(rows), np.array(lows), np.full(len(lows), np.inf), k)
-        prog.AddQuadraticCost(2.0 * np.eye(N.shape[1]), np.zeros(N.shape[1]), k, is_convex=True)
-        result = Solve(prog)
+        if self._qp is None:  # min |k|^2 s.t. rows k >= lows; built once, coefficients updated
+            prog = MathematicalProgram()
+            k = prog.NewContinuousVariables(N.shape[1], "k")
+            binding = prog.AddLinearConstraint(np.array(rows), np.array(lows), np.full(len(lows), np.inf), k)
+            prog.AddQuadraticCost(2.0 * np.eye(N.shape[1]), np.zeros(N.shape[1]), k, is_convex=True)
+            self._qp = (prog, binding)
+        prog, binding = self._qp
+        binding.evaluator().UpdateCoefficients(np.array(rows), np.array(lows), np.full(len(lows), np.inf))
+        result = self._qp_solver.Solve(prog)
         if not result.is_success():
             return None
-        f_int = N @ result.GetSolution(k)
+        f_int = N @ result.get_x_val()
         n_dir = -geom.u
         t_dir = n_dir @ self._PERP
         fi = f_int.reshape(-1, 2)

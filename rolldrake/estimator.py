@@ -49,6 +49,7 @@ class ZetaEstimator(LeafSystem):
         self._I_M = len(zeta)
         self._obj_q = np.array([d.q + k for d in hand.objects for k in range(3)])
         self._obj_v = np.array([d.v + k for d in hand.objects for k in range(3)])
+        self._zeta_q, self._zeta_v = self._obj_q[self._zeta_idx], self._obj_v[self._zeta_idx]
         self._fq1 = np.array([f.joint_q[0] for f in hand.fingers])
         self._fq2 = np.array([f.joint_q[1] for f in hand.fingers])
         self._fv = np.array([v for f in hand.fingers for v in f.joint_v])
@@ -133,7 +134,8 @@ class ZetaEstimator(LeafSystem):
         output.set_value(self.geometry(self.state_input.Eval(context)))
 
     def _calc_zeta(self, context, output):
-        output.SetFromVector(self.geometry_output.Eval(context).zeta)
+        """zeta = E_B p_B (eq. 27), read straight from the state."""
+        output.SetFromVector(self.state_input.Eval(context)[self._zeta_q])
 
     def _calc_zeta_dot(self, context, output):
-        output.SetFromVector(self.geometry_output.Eval(context).zeta_dot)
+        output.SetFromVector(self.state_input.Eval(context)[self._nq + self._zeta_v])
