@@ -50,8 +50,8 @@ def cmd_track(args) -> int:
     if result.failure:
         print(f"FAILED: {result.failure} (logs up to then are in {args.out})", file=sys.stderr)
         return 1
-    if args.meshcat:
-        input("Meshcat is open; press Enter to quit. ")
+    if args.meshcat and sys.stdin.isatty():
+        input("Meshcat is open (replay with its Animation controls); press Enter to quit. ")
     return 0
 
 
