@@ -39,11 +39,6 @@ class Finger:
     yaw: float
     l1: float
 
-    def pad(self, q1: float, q2: float) -> tuple[np.ndarray, float]:
-        """Origin o2 of link 2 and its angle psi (x axis along the pad)."""
-        a1 = self.yaw + q1
-        return self.o1 + self.l1 * np.array([np.cos(a1), np.sin(a1)]), a1 + q2
-
     def ik_tangent(self, P: np.ndarray, n: np.ndarray, q_near=(0.0, -np.pi / 3)) -> np.ndarray:
         """Joint angles putting the pad line through P with outward normal n
         (pointing at the object). The pad angle is fixed by n; link 1 then has
