@@ -103,15 +103,19 @@ def per_call(sc, repeat=2000) -> tuple[float, float]:
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args()
-    print(f"{'contact':<13} {'tracking [s]':>12} {'PD floor [s]':>12} {'ratio':>6} {'x real time':>11}  (1 s simulated, median of {args.repeat})")
+    print(f"{'contact':<13} {'tracking [s]':>12} {'PD floor [s]':>12} {'ratio':>6} {'x real time':>11}  (1 s simulated, medians of {args.repeat} interleaved runs; ratio = median of per-pair ratios)")
     for model in ("point", "hydroelastic"):
         sc = load_scenario(contact_model=model)
-        track = statistics.median(tracking_wall(sc) for _ in range(args.repeat))
-        pd = [pd_wall(sc) for _ in range(args.repeat)]
-        floor = statistics.median(w for w, _ in pd)
-        print(f"{model:<13} {track:>12.3f} {floor:>12.3f} {track / floor:>6.2f} {sc.duration / track:>11.2f}  (PD run ends with {pd[0][1]} contacts)")
+        tracks, floors, ratios = [], [], []
+        for _ in range(args.repeat):  # interleaved, so a drift of the machine's speed hits both
+            t, (f, n_contacts) = tracking_wall(sc), pd_wall(sc)
+            tracks.append(t)
+            floors.append(f)
+            ratios.append(t / f)
+        track, floor, ratio = (statistics.median(v) for v in (tracks, floors, ratios))
+        print(f"{model:<13} {track:>12.3f} {floor:>12.3f} {ratio:>6.2f} {sc.duration / track:>11.2f}  (PD run ends with {n_contacts} contacts)")
     ctl, est = per_call(load_scenario())
     print(f"controller _calc_tau per call: {ctl * 1e6:.1f} us (median); estimator geometry: {est * 1e6:.1f} us")
 

@@ -12,62 +12,91 @@ from .hand import HandModel
 
 
 class ContactMonitor(LeafSystem):
-    """Inputs `contact_results`, `plant_state`, `geometry`; output `contacts`
-    = [f_normal (n + r), slip_speed (n + r)]. A contact that is absent has
-    normal force 0 and slip speed NaN."""
+    """Inputs `contact_results`, `plant_state`; output `contacts` =
+    [f_normal (n + r), slip_speed (n + r)]. An absent contact has normal force
+    0 and slip speed NaN. Normals and body velocities come from the state
+    (pad normal from the finger joint angles, object normal along the line of
+    centres); slip speeds are Drake's for point contact and, for hydroelastic
+    contact, the tangential relative velocity of the two bodies at the patch
+    centroid."""
 
     def __init__(self, plant, scene_graph, hand: HandModel, grasp):
         super().__init__()
-        self._plant, self._ctx = plant, plant.CreateDefaultContext()
-        self._inspector = scene_graph.model_inspector()
-        self._hand, self._grasp = hand, grasp
+        inspector = scene_graph.model_inspector()
+        self._nq = plant.num_positions()
+        self._hand, self._n = hand, len(hand.fingers)
         pairs = [(f.link2.index(), hand.objects[fc.object].body.index()) for f, fc in zip(hand.fingers, grasp.finger_contacts)]
         pairs += [(hand.objects[oc.i].body.index(), hand.objects[oc.l].body.index()) for oc in grasp.object_contacts]
         self._slot = {frozenset(p): k for k, p in enumerate(pairs)}
+        self._fobj = [fc.object for fc in grasp.finger_contacts]
+        self._pairs = [(oc.i, oc.l) for oc in grasp.object_contacts]
+        # body index -> ("pad", finger) or ("disc", object), and geometry id -> body index
+        self._role = {f.link2.index(): ("pad", j) for j, f in enumerate(hand.fingers)}
+        self._role.update({d.body.index(): ("disc", i) for i, d in enumerate(hand.objects)})
+        self._body_of = {
+            g: plant.GetBodyFromFrameId(inspector.GetFrameId(g)).index()
+            for g in inspector.GetAllGeometryIds()
+            if inspector.GetProximityProperties(g) is not None
+        }
         self.names = [f"{f.name}-{grasp.objects[fc.object].name}" for f, fc in zip(hand.fingers, grasp.finger_contacts)]
         self.names += [f"{grasp.objects[oc.i].name}-{grasp.objects[oc.l].name}" for oc in grasp.object_contacts]
         self._k = len(pairs)
         self.contact_results_input = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
         self.state_input = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
-        self.geometry_input = self.DeclareAbstractInputPort("geometry", AbstractValue.Make(None))
         self.contacts_output = self.DeclareVectorOutputPort("contacts", 2 * self._k, self._calc)
 
-    def _normal(self, slot, geom):
-        if slot < len(self._hand.fingers):
-            return -geom.u[slot]
-        return geom.n_O[slot - len(self._hand.fingers)]
+    def _kinematics(self, x):
+        """Finger joint origins and link rates, disc centres and rates."""
+        q, v = x[: self._nq], x[self._nq :]
+        fk = []
+        for f in self._hand.fingers:
+            a1 = f.yaw + q[f.joint_q[0]]
+            o2 = f.o1 + f.l1 * np.array([np.cos(a1), np.sin(a1)])
+            psi = a1 + q[f.joint_q[1]]
+            w1 = v[f.joint_v[0]]
+            fk.append((o2, np.array([-np.sin(psi), np.cos(psi)]), w1, w1 + v[f.joint_v[1]], f.o1))
+        discs = [(q[d.q : d.q + 2], v[d.v : d.v + 2], v[d.v + 2]) for d in self._hand.objects]
+        return fk, discs
+
+    def _normals(self, fk, discs):
+        normals = [fk[j][1] for j in range(self._n)]  # pad normal, pointing at the disc
+        for i, l in self._pairs:
+            d = discs[i][0] - discs[l][0]
+            normals.append(d / np.hypot(d[0], d[1]))
+        return normals
+
+    def _velocity(self, body, p, fk, discs):
+        kind, k = self._role[body]
+        if kind == "disc":
+            c, v, w = discs[k]
+            return v + w * np.array([-(p[1] - c[1]), p[0] - c[0]])
+        o2, _, w1, w2, o1 = fk[k]
+        r1, r2 = o2 - o1, p - o2
+        return w1 * np.array([-r1[1], r1[0]]) + w2 * np.array([-r2[1], r2[0]])
 
     def _calc(self, context, output):
         results = self.contact_results_input.Eval(context)
-        geom = self.geometry_input.Eval(context)
+        x = self.state_input.Eval(context)
+        fk, discs = self._kinematics(x)
+        normals = self._normals(fk, discs)
         fn = np.zeros(self._k)
         slip = np.full(self._k, np.nan)
         for c in range(results.num_point_pair_contacts()):
             info = results.point_pair_contact_info(c)
             slot = self._slot.get(frozenset((info.bodyA_index(), info.bodyB_index())))
+            if slot is not None:
+                fn[slot] += abs(info.contact_force()[:2] @ normals[slot])
+                slip[slot] = max(np.nan_to_num(slip[slot]), info.slip_speed())
+        for c in range(results.num_hydroelastic_contacts()):
+            info = results.hydroelastic_contact_info(c)
+            surface = info.contact_surface()
+            bA, bB = self._body_of[surface.id_M()], self._body_of[surface.id_N()]
+            slot = self._slot.get(frozenset((bA, bB)))
             if slot is None:
                 continue
-            fn[slot] += abs(info.contact_force()[:2] @ self._normal(slot, geom))
-            slip[slot] = max(np.nan_to_num(slip[slot]), info.slip_speed())
-        if results.num_hydroelastic_contacts():
-            plant = self._plant
-            plant.SetPositionsAndVelocities(self._ctx, self.state_input.Eval(context))
-            for c in range(results.num_hydroelastic_contacts()):
-                info = results.hydroelastic_contact_info(c)
-                surface = info.contact_surface()
-                bA = plant.GetBodyFromFrameId(self._inspector.GetFrameId(surface.id_M()))
-                bB = plant.GetBodyFromFrameId(self._inspector.GetFrameId(surface.id_N()))
-                slot = self._slot.get(frozenset((bA.index(), bB.index())))
-                if slot is None:
-                    continue
-                n = self._normal(slot, geom)
-                fn[slot] += abs(info.F_Ac_W().translational()[:2] @ n)
-                p = surface.centroid()
-                vel = []
-                for b in (bA, bB):
-                    V = plant.EvalBodySpatialVelocityInWorld(self._ctx, b)
-                    X = plant.EvalBodyPoseInWorld(self._ctx, b)
-                    vel.append(V.translational() + np.cross(V.rotational(), p - X.translation()))
-                dv = (vel[0] - vel[1])[:2]
-                slip[slot] = np.linalg.norm(dv - (dv @ n) * n)
+            n = normals[slot]
+            fn[slot] += abs(info.F_Ac_W().translational()[:2] @ n)
+            p = surface.centroid()[:2]
+            dv = self._velocity(bA, p, fk, discs) - self._velocity(bB, p, fk, discs)
+            slip[slot] = np.linalg.norm(dv - (dv @ n) * n)
         output.SetFromVector(np.concatenate([fn, slip]))
