@@ -10,6 +10,7 @@ planar or (v, omega) spatial.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -49,17 +50,17 @@ class ConstraintMatrices:
     D_LB: np.ndarray
     D_O: np.ndarray
 
-    @property
+    @cached_property
     def D_B(self) -> np.ndarray:
         return np.vstack([self.D_LB, self.D_O])
 
-    @property
+    @cached_property
     def D_L(self) -> np.ndarray:
         """[I_cn; 0] in R^{(cn + cr) x cn}."""
         cn, cr = self.D_LB.shape[0], self.D_O.shape[0]
         return np.vstack([np.eye(cn), np.zeros((cr, cn))])
 
-    @property
+    @cached_property
     def DL_DB(self) -> np.ndarray:
         """[-D_L  D_B] of eq. 3 / Definition 1."""
         return np.hstack([-self.D_L, self.D_B])
