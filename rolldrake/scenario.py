@@ -80,6 +80,7 @@ def load_scenario(path: str | Path | None = None, contact_model: str | None = No
     if contact_model is not None:
         sc.plant.contact_model = contact_model
     _validate(sc, path)
+    sc.source = str(path)  # not a YAML field: names the file in later errors
     return sc
 
 

@@ -27,7 +27,7 @@ from .estimator import ZetaEstimator
 from .grasp import Grasp, load_grasp
 from .hand import HandModel, add_hand_and_objects, describe_hand, initial_state, resolve
 from .monitor import ContactMonitor
-from .scenario import Scenario
+from .scenario import Scenario, ScenarioError
 
 
 @dataclass
@@ -64,12 +64,20 @@ def desired_trajectory(zeta0: np.ndarray, sc: Scenario) -> PiecewisePolynomial:
 
 
 def make_tracking_diagram(sc: Scenario, meshcat: Meshcat | None = None) -> TrackingSystem:
+    source = getattr(sc, "source", "<scenario>")
     grasp = load_grasp(resolve(sc.grasp))
     report = analyze(grasp)
+    _check_grasp(source, grasp, report)
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(sc.plant, builder)
     plant.mutable_gravity_field().set_gravity_vector(np.asarray(sc.gravity, float))
-    add_hand_and_objects(plant, sc.hand, sc.object_model, grasp)
+    try:
+        add_hand_and_objects(plant, sc.hand, sc.object_model, grasp)
+    except RuntimeError as e:
+        raise ScenarioError(f"{source}: hand/object_model: {' '.join(str(e).split())}") from None
+    missing = [fc.finger for fc in grasp.finger_contacts if not plant.HasModelInstanceNamed(f"hand::{fc.finger}")]
+    if missing:
+        raise ScenarioError(f"{source}: hand: no finger named {', '.join(missing)} in {sc.hand}")
     plant.Finalize()
     hand = describe_hand(plant, grasp)
     zeta = report.motion.zeta
@@ -116,12 +124,24 @@ def make_tracking_diagram(sc: Scenario, meshcat: Meshcat | None = None) -> Track
     )
 
 
+def _check_grasp(source: str, grasp: Grasp, report) -> None:
+    """The tracking run is the Section VIII-B one: two discs, zeta = (x_B1,
+    y_B1, phi_B1, y_B2), Conditions 2 and 3 satisfied."""
+    o = [ob.name for ob in grasp.objects]
+    want = (f"{o[0]}.x", f"{o[0]}.y", f"{o[0]}.phi", f"{o[1]}.y") if len(o) == 2 else None
+    if grasp.dimension != 2 or len(o) != 2 or report.motion.zeta != want:
+        raise ScenarioError(
+            f"{source}: grasp: the tracking run needs a planar grasp of two discs with "
+            f"zeta = (x_B1, y_B1, phi_B1, y_B2); {grasp.source} has {len(o)} objects, zeta {list(report.motion.zeta)}"
+        )
+    if not report.condition_3:
+        raise ScenarioError(f"{source}: grasp: {grasp.source} does not satisfy Condition 3 (rolldrake analyze says why)")
+
+
 def initial_object_poses(ts: TrackingSystem, sc: Scenario) -> dict:
     """Disc poses at zeta_d(0) + initial_error: zeta sets disc 1 (x, y, phi)
     and y_B2; disc 2 keeps touching disc 1 on its nominal side."""
     g = ts.grasp
-    if g.m != 2 or ts.zeta != tuple(f"{g.objects[k].name}.{c}" for k, c in ((0, "x"), (0, "y"), (0, "phi"), (1, "y"))):
-        raise ValueError(f"{g.source}: zeta: the tracking run needs two discs and zeta = (x_B1, y_B1, phi_B1, y_B2)")
     z = ts.zeta_nominal + np.asarray(sc.initial_error)
     o1, o2 = g.objects
     side = np.sign(o2.position[0] - o1.position[0]) or 1.0
@@ -168,7 +188,10 @@ def simulate_tracking(sc: Scenario, out_dir: Path, meshcat: Meshcat | None = Non
     simulator = Simulator(ts.diagram)
     root = simulator.get_mutable_context()
     plant_ctx = ts.plant.GetMyMutableContextFromRoot(root)
-    x0 = initial_state(ts.plant, ts.hand, ts.grasp, initial_object_poses(ts, sc))
+    try:
+        x0 = initial_state(ts.plant, ts.hand, ts.grasp, initial_object_poses(ts, sc))
+    except ValueError as e:
+        raise ScenarioError(f"{getattr(sc, 'source', '<scenario>')}: initial_error: {e}") from None
     ts.plant.SetPositionsAndVelocities(plant_ctx, x0)
     ts.visualizer.StartRecording()
     simulator.Initialize()

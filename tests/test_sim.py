@@ -228,3 +228,26 @@ def test_committed_diagram_matches_code():
 
     committed = (ROOT / "diagrams" / "tracking.dot").read_text()
     assert diagram_dot(load_scenario()) == committed, "run `rolldrake diagram` and commit diagrams/"
+
+
+@pytest.mark.parametrize(
+    "text,message",
+    [
+        ("hand: package://rolldrake/nope.sdf\n", "hand/object_model: "),
+        ("grasp: package://rolldrake/grasps/fig9.yaml\n", "grasp: the tracking run needs a planar grasp of two discs"),
+        ("grasp: package://rolldrake/grasps/fig3a.yaml\n", "does not satisfy Condition 3"),
+        ("plant:\n  time_step: 0.0\n", "plant.time_step: the tracking run needs a discrete plant"),
+    ],
+)
+def test_bad_scenario_models_one_line_error(tmp_path, text, message):
+    p = tmp_path / "bad.yaml"
+    p.write_text(text)
+    out = subprocess.run(
+        [sys.executable, "-m", "rolldrake.cli", "track", "--scenario", str(p), "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert out.returncode == 2
+    lines = [ln for ln in out.stderr.strip().splitlines() if not ln.startswith("INFO:drake")]
+    assert len(lines) == 1 and lines[0].startswith(f"error: {p}: ") and message in lines[0], out.stderr
