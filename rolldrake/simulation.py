@@ -180,8 +180,7 @@ def simulate_tracking(sc: Scenario, out_dir: Path, meshcat: Meshcat | None = Non
     out_dir.mkdir(parents=True, exist_ok=True)
     if progress is None:
         progress = sys.stderr.isatty()
-    own_meshcat = meshcat is None
-    if own_meshcat:
+    if meshcat is None:
         meshcat = Meshcat()
     ts = make_tracking_diagram(sc, meshcat)
     show_plane_xy(meshcat)
