@@ -12,7 +12,7 @@ from .constraints import ConstraintMatrices, constraint_matrices, object_inertia
 from .forces import Condition3, Condition3Problem, condition_3
 from .grasp import Grasp
 from .motion import Motion, motion
-from .rank import Rank, numerical_rank
+from .rank import Rank, numerical_rank, numerical_ranks
 
 
 @dataclass(frozen=True)
@@ -109,8 +109,7 @@ def _min_z(c3: Condition3):
 def analyze(grasp: Grasp) -> Report:
     """Full analysis of one grasp at its configuration (at rest)."""
     cm = constraint_matrices(grasp)
-    rank_DL_DB = numerical_rank(cm.DL_DB)
-    rank_D_O = numerical_rank(cm.D_O)
+    rank_DL_DB, rank_D_O, rank_D_B = numerical_ranks(cm.DL_DB, cm.D_O, cm.D_B)
     I_M = cm.DL_DB.shape[1] - rank_DL_DB.rank
     mo = motion(grasp, cm, I_M)
     M_B = object_inertia(grasp)
@@ -123,7 +122,7 @@ def analyze(grasp: Grasp) -> Report:
         grasp=grasp,
         matrices=cm,
         M_B=M_B,
-        rank_D_B=numerical_rank(cm.D_B),
+        rank_D_B=rank_D_B,
         rank_DL_DB=rank_DL_DB,
         rank_D_O=rank_D_O,
         motion=mo,

@@ -48,3 +48,30 @@ def null_space(M: np.ndarray) -> np.ndarray:
     tol = RANK_RTOL * s[0] if s.size and s[0] > 0 else 0.0
     rank = int(np.sum(s > tol)) if s.size and s[0] > 0 else 0
     return Vt[rank:].T.copy()
+
+
+def numerical_ranks(*matrices: np.ndarray) -> list[Rank]:
+    """numerical_rank of several matrices with one batched SVD (zero padding
+    adds only zero singular values, which are ignored)."""
+    if any(M.size == 0 for M in matrices):
+        return [numerical_rank(M) for M in matrices]
+    R = max(M.shape[0] for M in matrices)
+    C = max(M.shape[1] for M in matrices)
+    stack = np.zeros((len(matrices), R, C))
+    for k, M in enumerate(matrices):
+        stack[k, : M.shape[0], : M.shape[1]] = M
+    S = np.linalg.svd(stack, compute_uv=False)
+    out = []
+    for k, M in enumerate(matrices):
+        s = S[k, : min(M.shape)]
+        tol = RANK_RTOL * s[0] if s[0] > 0 else 0.0
+        rank = int(np.count_nonzero(s > tol)) if s[0] > 0 else 0
+        out.append(
+            Rank(
+                rank=rank,
+                sigma_kept=float(s[rank - 1]) if rank > 0 else None,
+                sigma_dropped=float(s[rank]) if rank < len(s) else None,
+                tol=float(tol),
+            )
+        )
+    return out

@@ -74,3 +74,16 @@ def test_rejects_dependent_zeta(rng):
         rolldrake.analyze(bad)
     with pytest.raises(GraspError, match="zeta: has 3 coordinates"):
         rolldrake.analyze(_with_zeta(g, ("left.x", "left.y", "left.phi")))
+
+
+def test_batched_ranks_equal_one_by_one(rng):
+    from rolldrake.rank import numerical_ranks
+
+    mats = [rng.normal(size=(4, 7)), rng.normal(size=(6, 3)) @ rng.normal(size=(3, 5)), np.zeros((2, 2)) + 1.0]
+    for batched, M in zip(numerical_ranks(*mats), mats):
+        one = numerical_rank(M)
+        assert batched.rank == one.rank
+        assert np.isclose(batched.sigma_kept, one.sigma_kept)
+        assert (batched.sigma_dropped is None) == (one.sigma_dropped is None)
+        if one.sigma_dropped is not None:
+            assert np.isclose(batched.sigma_dropped, one.sigma_dropped, atol=1e-12)
