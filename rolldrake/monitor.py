@@ -14,11 +14,10 @@ from .hand import HandModel
 class ContactMonitor(LeafSystem):
     """Inputs `contact_results`, `plant_state`; output `contacts` =
     [f_normal (n + r), slip_speed (n + r)]. An absent contact has normal force
-    0 and slip speed NaN. Normals and body velocities come from the state
-    (pad normal from the finger joint angles, object normal along the line of
-    centres); slip speeds are Drake's for point contact and, for hydroelastic
-    contact, the tangential relative velocity of the two bodies at the patch
-    centroid."""
+    0 and slip speed NaN. Point contact: Drake's normal and slip speed.
+    Hydroelastic contact: the normal from the state (pad normal from the
+    finger joint angles, object normal along the line of centres) and the
+    tangential relative velocity of the two bodies at the patch centroid."""
 
     def __init__(self, plant, scene_graph, hand: HandModel, grasp):
         super().__init__()
@@ -27,14 +26,15 @@ class ContactMonitor(LeafSystem):
         self._hand, self._n = hand, len(hand.fingers)
         pairs = [(f.link2.index(), hand.objects[fc.object].body.index()) for f, fc in zip(hand.fingers, grasp.finger_contacts)]
         pairs += [(hand.objects[oc.i].body.index(), hand.objects[oc.l].body.index()) for oc in grasp.object_contacts]
-        self._slot = {frozenset(p): k for k, p in enumerate(pairs)}
+        self._slot = {(int(a), int(b)): k for k, (a, b) in enumerate(pairs)}
+        self._slot.update({(b, a): k for (a, b), k in list(self._slot.items())})
         self._fobj = [fc.object for fc in grasp.finger_contacts]
         self._pairs = [(oc.i, oc.l) for oc in grasp.object_contacts]
         # body index -> ("pad", finger) or ("disc", object), and geometry id -> body index
-        self._role = {f.link2.index(): ("pad", j) for j, f in enumerate(hand.fingers)}
-        self._role.update({d.body.index(): ("disc", i) for i, d in enumerate(hand.objects)})
+        self._role = {int(f.link2.index()): ("pad", j) for j, f in enumerate(hand.fingers)}
+        self._role.update({int(d.body.index()): ("disc", i) for i, d in enumerate(hand.objects)})
         self._body_of = {
-            g: plant.GetBodyFromFrameId(inspector.GetFrameId(g)).index()
+            g: int(plant.GetBodyFromFrameId(inspector.GetFrameId(g)).index())
             for g in inspector.GetAllGeometryIds()
             if inspector.GetProximityProperties(g) is not None
         }
@@ -76,27 +76,29 @@ class ContactMonitor(LeafSystem):
 
     def _calc(self, context, output):
         results = self.contact_results_input.Eval(context)
-        x = self.state_input.Eval(context)
-        fk, discs = self._kinematics(x)
-        normals = self._normals(fk, discs)
-        fn = np.zeros(self._k)
-        slip = np.full(self._k, np.nan)
+        fn = [0.0] * self._k
+        slip = [-1.0] * self._k  # -1: no contact seen
         for c in range(results.num_point_pair_contacts()):
             info = results.point_pair_contact_info(c)
-            slot = self._slot.get(frozenset((info.bodyA_index(), info.bodyB_index())))
+            slot = self._slot.get((int(info.bodyA_index()), int(info.bodyB_index())))
             if slot is not None:
-                fn[slot] += abs(info.contact_force()[:2] @ normals[slot])
-                slip[slot] = max(np.nan_to_num(slip[slot]), info.slip_speed())
-        for c in range(results.num_hydroelastic_contacts()):
-            info = results.hydroelastic_contact_info(c)
-            surface = info.contact_surface()
-            bA, bB = self._body_of[surface.id_M()], self._body_of[surface.id_N()]
-            slot = self._slot.get(frozenset((bA, bB)))
-            if slot is None:
-                continue
-            n = normals[slot]
-            fn[slot] += abs(info.F_Ac_W().translational()[:2] @ n)
-            p = surface.centroid()[:2]
-            dv = self._velocity(bA, p, fk, discs) - self._velocity(bB, p, fk, discs)
-            slip[slot] = np.linalg.norm(dv - (dv @ n) * n)
-        output.SetFromVector(np.concatenate([fn, slip]))
+                fn[slot] += abs(float(info.contact_force() @ info.point_pair().nhat_BA_W))
+                slip[slot] = max(slip[slot], info.slip_speed())
+        if results.num_hydroelastic_contacts():
+            fk, discs = self._kinematics(self.state_input.Eval(context))
+            normals = self._normals(fk, discs)
+            for c in range(results.num_hydroelastic_contacts()):
+                info = results.hydroelastic_contact_info(c)
+                surface = info.contact_surface()
+                bA, bB = self._body_of[surface.id_M()], self._body_of[surface.id_N()]
+                slot = self._slot.get((bA, bB))
+                if slot is None:
+                    continue
+                n = normals[slot]
+                fn[slot] += abs(info.F_Ac_W().translational()[:2] @ n)
+                p = surface.centroid()[:2]
+                dv = self._velocity(bA, p, fk, discs) - self._velocity(bB, p, fk, discs)
+                slip[slot] = max(slip[slot], float(np.linalg.norm(dv - (dv @ n) * n)))
+        out = np.array(fn + slip)
+        out[self._k :][out[self._k :] < 0] = np.nan
+        output.SetFromVector(out)
