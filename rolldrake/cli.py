@@ -69,18 +69,11 @@ def main(argv=None) -> int:
     p.add_argument("files", nargs="+", metavar="FILE")
     p.add_argument("--json", action="store_true", help="one JSON object per line per file")
     p.set_defaults(func=cmd_analyze)
-    _add_sim_commands(sub)
+    from . import sim_cli
+
+    sim_cli.register(sub)
     args = parser.parse_args(argv)
     return args.func(args)
-
-
-def _add_sim_commands(sub) -> None:
-    """`track` and `diagram` (issue 3) register here once the simulation exists."""
-    try:
-        from . import sim_cli
-    except ImportError:
-        return
-    sim_cli.register(sub)
 
 
 if __name__ == "__main__":
