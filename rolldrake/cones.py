@@ -31,8 +31,8 @@ def cone_edges(normal: np.ndarray, mu: float, h: int = 8, torsion: float = 0.0) 
     The hull lies inside the soft-finger cone {|f_t| <= mu f_n, |n| <= torsion f_n}.
     """
     if len(normal) == 2:
-        t = np.array([-normal[1], normal[0]])
-        return np.column_stack([normal + mu * t, normal - mu * t])
+        nx, ny = normal
+        return np.array([[nx - mu * ny, nx + mu * ny], [ny + mu * nx, ny - mu * nx]])
     t1, t2 = tangent_basis(normal)
     cols = []
     for k in range(h):

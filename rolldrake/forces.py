@@ -21,11 +21,11 @@ LAMBDA_RTOL = 1e-7
 def dependency(D_LB, D_O, M_B, h_B=None, DOdot_pB=None):
     """A f_C = b (eq. 10): A = [D_O M^-1 D_LB^T, D_O M^-1 D_O^T],
     b = D_O M^-1 h_B - D_O-dot p_B-dot."""
-    Minv = np.diag(1.0 / np.diag(M_B))  # M_B is diagonal (eq. 8)
-    A = np.hstack([D_O @ Minv @ D_LB.T, D_O @ Minv @ D_O.T])
+    DOMinv = D_O / np.diag(M_B)  # D_O M^-1, M_B diagonal (eq. 8)
+    A = DOMinv @ np.vstack([D_LB, D_O]).T
     b = np.zeros(D_O.shape[0])
     if h_B is not None:
-        b = b + D_O @ Minv @ h_B
+        b = b + DOMinv @ h_B
     if DOdot_pB is not None:
         b = b - DOdot_pB
     return A, b
@@ -166,12 +166,14 @@ class Condition3Problem:
             c=np.eye(1, self.n_lambda + 1, self.n_lambda).ravel(),
         )
 
-    def recession_block(self) -> Block:
+    def recession_block(self, direction: Block | None = None) -> Block:
         """max s <= 1 s.t. D_B^T V d = 0, d_2 >= 0, d_1 >= s: s* > 0 iff eq. 21
-        is unbounded (an internal force pushes every lambda_1 up)."""
-        blk = self.direction_block(np.zeros(self.I_M))
-        blk.ub[-1] = 1.0
-        return blk
+        is unbounded (an internal force pushes every lambda_1 up). Shares the
+        matrices of a direction block when one is given."""
+        d = direction if direction is not None else self.direction_block(np.zeros(self.I_M))
+        ub = d.ub.copy()
+        ub[-1] = 1.0
+        return Block(d.A_eq, np.zeros_like(d.b_eq), d.A_in, d.b_in, d.lb, ub, d.c)
 
     def squeeze_block(self) -> Block:
         """The margin: max t s.t. D_B^T V y = 0 (a pure internal force, eq. 13),
@@ -224,9 +226,10 @@ def condition_3(problem: Condition3Problem) -> Condition3:
     targets = list(p.targets())
     n1 = len(p.i1)
     E = np.array([e for _, _, e in targets])
-    stacks = p.direction_block(E[0]).stacked(E @ (p.M_B @ p.B).T)
-    blocks = stacks + ([p.recession_block()] if n1 else []) + [p.squeeze_block()]
-    status, sols = solve_blocks(blocks)
+    base = p.direction_block(E[0])
+    stacks = base.stacked(E @ (p.M_B @ p.B).T)
+    recession = [p.recession_block(base)] if n1 else []
+    status, sols = solve_blocks(stacks + recession + [p.squeeze_block()])
     if status == LPStatus.OPTIMAL:
         dir_sols = list(np.vstack([s.reshape(-1, p.n_lambda + 1) for s in sols[: len(stacks)]]))
         s_star = float(sols[len(stacks)][-1]) if n1 else 0.0
@@ -254,11 +257,9 @@ def condition_3(problem: Condition3Problem) -> Condition3:
         if n1 == 0:
             pair_k = 0
         else:
-            for k in range(p.I_M):
-                plus, minus = directions[k], directions[p.I_M + k]
-                if np.all(plus.lambda_1 + minus.lambda_1 > p.tol):
-                    pair_k = k
-                    break
+            L1 = np.array([d.lambda_1 for d in directions])
+            ok = np.flatnonzero(np.all(L1[: p.I_M] + L1[p.I_M :] > p.tol, axis=1))
+            pair_k = int(ok[0]) if ok.size else None
     satisfied = all_nonneg and pair_k is not None
     return Condition3(
         satisfied=satisfied,
