@@ -251,3 +251,39 @@ def test_bad_scenario_models_one_line_error(tmp_path, text, message):
     assert out.returncode == 2
     lines = [ln for ln in out.stderr.strip().splitlines() if not ln.startswith("INFO:drake")]
     assert len(lines) == 1 and lines[0].startswith(f"error: {p}: ") and message in lines[0], out.stderr
+
+
+def test_simulated_object_contact_force_obeys_eq11():
+    """Analysis vs Drake: the force between the discs that the plant computes
+    equals eq. 11 evaluated with the finger forces the plant computes
+    (gravity in h_B, mid-run while the right disc rises)."""
+    from pydrake.systems.analysis import Simulator
+
+    from rolldrake.forces import object_contact_force
+
+    sc = short()
+    ts = make_tracking_diagram(sc, None)
+    sim = Simulator(ts.diagram)
+    root = sim.get_mutable_context()
+    ctx = ts.plant.GetMyMutableContextFromRoot(root)
+    ts.plant.SetPositionsAndVelocities(ctx, initial_state(ts.plant, ts.hand, ts.grasp, initial_object_poses(ts, sc)))
+    sim.Initialize()
+    sim.AdvanceTo(0.5)
+    results = ts.plant.get_contact_results_output_port().Eval(ctx)
+    geom = ts.estimator.geometry(ts.plant.GetPositionsAndVelocities(ctx))
+    discs = [d.body.index() for d in ts.hand.objects]
+    pads = {f.link2.index(): j for j, f in enumerate(ts.hand.fingers)}
+    f_CB, f_CO = np.zeros(8), None
+    for c in range(results.num_point_pair_contacts()):
+        info = results.point_pair_contact_info(c)
+        a, b, f = info.bodyA_index(), info.bodyB_index(), info.contact_force()[:2]
+        if a in pads or b in pads:  # force on the disc
+            j = pads.get(a, pads.get(b))
+            f_CB[2 * j : 2 * j + 2] = f if b in discs else -f
+        else:  # force that the right disc (l) applies to the left disc (i)
+            f_CO = f if b == discs[0] else -f
+    M_B = np.diag([1.0, 1.0, 0.005] * 2)
+    h_B = np.array([0.0, 9.81, 0.0] * 2)
+    predicted = object_contact_force(geom.D_LB, geom.D_O, M_B, f_CB, h_B)
+    assert f_CO is not None and np.linalg.norm(f_CO) > 5.0
+    assert np.allclose(predicted, f_CO, rtol=0.03, atol=0.05), (predicted, f_CO)
