@@ -138,3 +138,31 @@ def test_witnesses_solve_the_papers_dense_eq21(name):
         assert np.all(d.lambda_2 >= -p.tol)
         if len(p.i1):
             assert np.isclose(d.z, min(d.lambda_1.min(), p.z_cap), atol=1e-6 * p.scale)
+
+
+def test_cone_edges_are_inscribed():
+    """Eqs. 16-17: every edge lies on or inside the true cone; planar edges are
+    exactly its boundary, spatial force edges touch the circle |f_t| = mu f_n."""
+    from rolldrake.cones import cone_edges
+
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        mu = rng.uniform(0.2, 1.2)
+        n2 = rng.normal(size=2)
+        n2 /= np.linalg.norm(n2)
+        V = cone_edges(n2, mu)
+        for v in V.T:
+            fn = v @ n2
+            ft = v @ np.array([-n2[1], n2[0]])
+            assert np.isclose(fn, 1.0) and np.isclose(abs(ft), mu)
+        n3 = rng.normal(size=3)
+        n3 /= np.linalg.norm(n3)
+        nu = rng.uniform(0.0, 0.01)
+        V = cone_edges(n3, mu, 8, nu)
+        assert V.shape == (4, 10)
+        for v in V.T:
+            f, m = v[:3], v[3]
+            fn = f @ n3
+            ft = np.linalg.norm(f - fn * n3)
+            assert np.isclose(fn, 1.0) and ft <= mu * fn + 1e-12 and abs(m) <= nu * fn + 1e-12
+        assert np.allclose(np.linalg.norm(V[:3, :8] - n3[:, None], axis=0), mu)  # on the boundary circle
