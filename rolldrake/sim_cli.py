@@ -40,6 +40,9 @@ def cmd_track(args) -> int:
     except (ScenarioError, GraspError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except OSError as e:
+        print(f"error: {args.out}: cannot write the outputs ({e.strerror})", file=sys.stderr)
+        return EXIT_BAD_INPUT
     s = result.summary
     err = ", ".join(f"{k} {v:+.2e}" for k, v in s["final_error"].items())
     print(f"{s['contact_model']} contact: t = {s['t_end']:.3f} s, final error {err}")
