@@ -56,18 +56,19 @@ class RollingController(LeafSystem):
         self.desired_input = self.DeclareVectorInputPort("zeta_desired", 3 * self._I_M)
         # (normal, tangential) components of the internal force at each finger contact
         self._f_int = self.DeclareDiscreteState(2 * self._n)
-        if control_period > 0:
-            # sampled: tau is computed every control_period and held (zero-order hold)
+        self._sampled = control_period > 0
+        if self._sampled:
+            # tau is computed every control_period and held (zero-order hold)
             self._tau = self.DeclareDiscreteState(plant.num_actuators())
-            self.DeclareInitializationDiscreteUpdateEvent(self._update_tau)
             self.DeclarePeriodicDiscreteUpdateEvent(control_period, 0.0, self._update_tau)
             self.tau_output = self.DeclareStateOutputPort("tau", self._tau)
         else:
             self.tau_output = self.DeclareVectorOutputPort("tau", plant.num_actuators(), self._calc_tau)
         self.internal_force_output = self.DeclareStateOutputPort("internal_force", self._f_int)
         if internal_force.mode == "qp":
-            self.DeclareInitializationDiscreteUpdateEvent(self._update_internal_force)
             self.DeclarePeriodicDiscreteUpdateEvent(internal_force.period, 0.0, self._update_internal_force)
+        # one initialization event: the first squeeze, then the first tau that uses it
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
         self.qp_failures = 0
         self._qp, self._qp_solver = None, ClarabelSolver()
 
@@ -126,13 +127,28 @@ class RollingController(LeafSystem):
     def _update_tau(self, context, discrete_state):
         discrete_state.get_mutable_vector(self._tau).SetFromVector(self.tau(context))
 
-    def tau(self, context) -> np.ndarray:
+    def _initialize(self, context, discrete_state):
+        local = context.get_discrete_state(self._f_int).value()
+        if self._force.mode == "qp":
+            x, geom = self.state_input.Eval(context), self.geometry_input.Eval(context)
+            new = self.internal_force_qp(x, geom, self.desired_input.Eval(context))
+            if new is None:
+                self.qp_failures += 1
+            else:
+                local = new
+                discrete_state.get_mutable_vector(self._f_int).SetFromVector(local)
+        if self._sampled:
+            discrete_state.get_mutable_vector(self._tau).SetFromVector(self.tau(context, local))
+
+    def tau(self, context, f_int_local=None) -> np.ndarray:
         """Eq. 25 for the current inputs, in actuator order:
         f_CB = W^+ F + (I - W^+ W) f_int,  W^+ = W^T (W W^T)^-1, tau = J_F^T f_CB."""
         x = self.state_input.Eval(context)
         geom = self.geometry_input.Eval(context)
         J, W, F, _ = self.terms(x, geom, self.desired_input.Eval(context))
-        f_int = self._internal_world(context.get_discrete_state(self._f_int).value(), geom)
+        if f_int_local is None:
+            f_int_local = context.get_discrete_state(self._f_int).value()
+        f_int = self._internal_world(f_int_local, geom)
         Y = np.linalg.solve(W @ W.T, np.column_stack([F, W @ f_int]))
         f_cmd = f_int + W.T @ (Y[:, 0] - Y[:, 1])
         u = np.empty(self._nu)
