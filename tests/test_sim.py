@@ -287,3 +287,14 @@ def test_simulated_object_contact_force_obeys_eq11():
     predicted = object_contact_force(geom.D_LB, geom.D_O, M_B, f_CB, h_B)
     assert f_CO is not None and np.linalg.norm(f_CO) > 5.0
     assert np.allclose(predicted, f_CO, rtol=0.03, atol=0.05), (predicted, f_CO)
+
+
+def test_diagram_command_writes_dot_and_svg(tmp_path):
+    out = subprocess.run(
+        [sys.executable, "-m", "rolldrake.cli", "diagram", "--out", str(tmp_path)], capture_output=True, text=True, cwd=ROOT
+    )
+    assert out.returncode == 0, out.stderr
+    dot = (tmp_path / "tracking.dot").read_text()
+    svg = (tmp_path / "tracking.svg").read_text()
+    assert dot == (ROOT / "diagrams" / "tracking.dot").read_text()
+    assert "<svg" in svg and "eq25_controller" in svg and "zeta_estimator" in svg
