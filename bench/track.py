@@ -25,15 +25,11 @@ from pydrake.systems.primitives import ConstantVectorSource
 from rolldrake.grasp import load_grasp
 from rolldrake.hand import add_hand_and_objects, describe_hand, initial_state, resolve
 from rolldrake.scenario import load_scenario
-from rolldrake.simulation import initial_object_poses, make_tracking_diagram
+from rolldrake.simulation import make_simulator, make_tracking_diagram
 
 
 def tracking_wall(sc) -> float:
-    ts = make_tracking_diagram(sc, None)
-    sim = Simulator(ts.diagram)
-    ctx = ts.plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
-    ts.plant.SetPositionsAndVelocities(ctx, initial_state(ts.plant, ts.hand, ts.grasp, initial_object_poses(ts, sc)))
-    sim.Initialize()
+    sim = make_simulator(make_tracking_diagram(sc, None), sc)
     t0 = time.perf_counter()
     sim.AdvanceTo(sc.duration)
     return time.perf_counter() - t0
@@ -78,11 +74,9 @@ def pd_wall(sc) -> tuple[float, int]:
 
 def per_call(sc, repeat=2000) -> tuple[float, float]:
     ts = make_tracking_diagram(sc, None)
-    sim = Simulator(ts.diagram)
+    sim = make_simulator(ts, sc)
     root = sim.get_mutable_context()
     ctx = ts.plant.GetMyMutableContextFromRoot(root)
-    ts.plant.SetPositionsAndVelocities(ctx, initial_state(ts.plant, ts.hand, ts.grasp, initial_object_poses(ts, sc)))
-    sim.Initialize()
     sim.AdvanceTo(0.3)
     x = ts.plant.GetPositionsAndVelocities(ctx)
     c_ctx = ts.controller.GetMyContextFromRoot(root)

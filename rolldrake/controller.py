@@ -37,7 +37,7 @@ class RollingController(LeafSystem):
         self._hand, self._grasp = hand, grasp
         self._kp, self._kv = np.asarray(kp, float), np.asarray(kv, float)
         self._I_M = len(kp)
-        self._n = n = len(hand.fingers)
+        self._n = len(hand.fingers)
         self._fv, self._ov = hand.finger_v, hand.object_v
         self._ixF, self._ixB = np.ix_(self._fv, self._fv), np.ix_(self._ov, self._ov)
         self._fobj = np.array([fc.object for fc in grasp.finger_contacts])

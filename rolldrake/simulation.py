@@ -151,6 +151,24 @@ def initial_object_poses(ts: TrackingSystem, sc: Scenario) -> dict:
     return {o1.name: (z[0], z[1], z[2]), o2.name: (x2, z[3], 0.0)}
 
 
+def initial_plant_state(ts: TrackingSystem, sc: Scenario) -> np.ndarray:
+    """The run's starting state: discs at zeta_d(0) + initial_error, pads
+    placed by inverse kinematics."""
+    try:
+        return initial_state(ts.plant, ts.hand, ts.grasp, initial_object_poses(ts, sc))
+    except ValueError as e:
+        raise ScenarioError(f"{getattr(sc, 'source', '<scenario>')}: initial_error: {e}") from None
+
+
+def make_simulator(ts: TrackingSystem, sc: Scenario) -> Simulator:
+    """A Simulator of the tracking diagram at the run's starting state, initialized."""
+    simulator = Simulator(ts.diagram)
+    ctx = ts.plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+    ts.plant.SetPositionsAndVelocities(ctx, initial_plant_state(ts, sc))
+    simulator.Initialize()
+    return simulator
+
+
 def show_plane_xy(meshcat: Meshcat) -> None:
     """The run lives in the world x-y plane (gravity -y); Meshcat's 2-D mode
     looks at its x-z plane, so the drake tree is shown turned by +90 deg about x."""
@@ -184,16 +202,9 @@ def simulate_tracking(sc: Scenario, out_dir: Path, meshcat: Meshcat | None = Non
         meshcat = Meshcat()
     ts = make_tracking_diagram(sc, meshcat)
     show_plane_xy(meshcat)
-    simulator = Simulator(ts.diagram)
-    root = simulator.get_mutable_context()
-    plant_ctx = ts.plant.GetMyMutableContextFromRoot(root)
-    try:
-        x0 = initial_state(ts.plant, ts.hand, ts.grasp, initial_object_poses(ts, sc))
-    except ValueError as e:
-        raise ScenarioError(f"{getattr(sc, 'source', '<scenario>')}: initial_error: {e}") from None
-    ts.plant.SetPositionsAndVelocities(plant_ctx, x0)
     ts.visualizer.StartRecording()
-    simulator.Initialize()
+    simulator = make_simulator(ts, sc)
+    root = simulator.get_mutable_context()
     failure, t_fail = None, None
     chunk = 0.01
     steps = max(1, int(round(sc.duration / chunk)))

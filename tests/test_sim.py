@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 import rolldrake
-from conftest import GRASPS, ROOT
+from conftest import ROOT
 from rolldrake.hand import resolve
 from rolldrake.scenario import load_scenario
-from rolldrake.simulation import initial_object_poses, initial_state, make_tracking_diagram, simulate_tracking
+from rolldrake.simulation import initial_object_poses, initial_state, make_simulator, make_tracking_diagram, simulate_tracking
 
 
 def short(**kw):
@@ -257,17 +257,12 @@ def test_simulated_object_contact_force_obeys_eq11():
     """Analysis vs Drake: the force between the discs that the plant computes
     equals eq. 11 evaluated with the finger forces the plant computes
     (gravity in h_B, mid-run while the right disc rises)."""
-    from pydrake.systems.analysis import Simulator
-
     from rolldrake.forces import object_contact_force
 
     sc = short()
     ts = make_tracking_diagram(sc, None)
-    sim = Simulator(ts.diagram)
-    root = sim.get_mutable_context()
-    ctx = ts.plant.GetMyMutableContextFromRoot(root)
-    ts.plant.SetPositionsAndVelocities(ctx, initial_state(ts.plant, ts.hand, ts.grasp, initial_object_poses(ts, sc)))
-    sim.Initialize()
+    sim = make_simulator(ts, sc)
+    ctx = ts.plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
     sim.AdvanceTo(0.5)
     results = ts.plant.get_contact_results_output_port().Eval(ctx)
     geom = ts.estimator.geometry(ts.plant.GetPositionsAndVelocities(ctx))

@@ -1,6 +1,5 @@
 """Spatial (soft-finger) grasps with hand-derived dimensions."""
 
-import numpy as np
 
 import rolldrake
 from conftest import GRASPS
