@@ -18,6 +18,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.solvers import ClarabelSolver, MathematicalProgram
 from pydrake.systems.framework import LeafSystem
 
+from .forces import object_contact_map
 from .hand import HandModel
 from .scenario import InternalForce
 
@@ -34,7 +35,6 @@ class RollingController(LeafSystem):
         super().__init__()
         self._plant = plant
         self._ctx = plant.CreateDefaultContext()
-        self._hand, self._grasp = hand, grasp
         self._kp, self._kv = np.asarray(kp, float), np.asarray(kv, float)
         self._I_M = len(kp)
         self._n = len(hand.fingers)
@@ -44,7 +44,6 @@ class RollingController(LeafSystem):
         self._R_f = np.array([grasp.objects[i].radius for i in self._fobj])
         self._nu = plant.num_actuators()
         self._force = internal_force
-        self._world = plant.world_frame()
         self._mu = np.array([fc.friction for fc in grasp.finger_contacts])
         self._mu_O = np.array([oc.friction for oc in grasp.object_contacts])
         # position of each finger joint (finger by finger) in the actuator vector
@@ -166,10 +165,7 @@ class RollingController(LeafSystem):
         _, _, Vt = np.linalg.svd(W)
         N = Vt[W.shape[0] :].T  # orthonormal basis of Ker W (N_B)
         D_LB, D_O = geom.D_LB, geom.D_O
-        Minv = np.diag(1.0 / np.diag(M_B))
-        S = np.linalg.inv(D_O @ Minv @ D_O.T)
-        C = -S @ D_O @ Minv @ D_LB.T  # eq. 11: f_CO = C f_CB + c (at the current state,
-        c = S @ D_O @ Minv @ h_B  # neglecting D_O_dot p_B_dot)
+        C, c = object_contact_map(D_LB, D_O, M_B, h_B)  # eq. 11, D_O_dot p_B_dot neglected
         rows, lows = [], []
         fmin, marg = self._force.min_normal, self._force.friction_margin
 

@@ -42,7 +42,6 @@ class ZetaEstimator(LeafSystem):
 
     def __init__(self, plant, hand: HandModel, grasp: Grasp, zeta: tuple[str, ...]):
         super().__init__()
-        self._grasp = grasp
         self._nq = plant.num_positions()
         E_B = selection_matrix(grasp, tuple(zeta))
         self._zeta_idx = np.argmax(E_B, axis=1)

@@ -31,15 +31,24 @@ def dependency(D_LB, D_O, M_B, h_B=None, DOdot_pB=None):
     return A, b
 
 
-def object_contact_force(D_LB, D_O, M_B, f_CB, h_B=None, DOdot_pB=None):
-    """The unique f_CO of eq. 11 (needs Condition 2: D_O M^-1 D_O^T nonsingular)."""
-    Minv = np.linalg.inv(M_B)
-    rhs = -D_O @ Minv @ D_LB.T @ f_CB
+def object_contact_map(D_LB, D_O, M_B, h_B=None, DOdot_pB=None):
+    """Eq. 11 as an affine map f_CO = C f_CB + c (needs Condition 2:
+    D_O M^-1 D_O^T nonsingular); M_B is diagonal (eq. 8)."""
+    DOMinv = D_O / np.diag(M_B)
+    S = np.linalg.inv(DOMinv @ D_O.T)
+    C = -S @ DOMinv @ D_LB.T
+    rhs = np.zeros(D_O.shape[0])
     if h_B is not None:
-        rhs = rhs + D_O @ Minv @ h_B
+        rhs = rhs + DOMinv @ h_B
     if DOdot_pB is not None:
         rhs = rhs - DOdot_pB
-    return np.linalg.solve(D_O @ Minv @ D_O.T, rhs)
+    return C, S @ rhs
+
+
+def object_contact_force(D_LB, D_O, M_B, f_CB, h_B=None, DOdot_pB=None):
+    """The unique f_CO of eq. 11."""
+    C, c = object_contact_map(D_LB, D_O, M_B, h_B, DOdot_pB)
+    return C @ f_CB + c
 
 
 def partition(AV: np.ndarray, n_finger_cols: int) -> np.ndarray:
