@@ -14,6 +14,7 @@ d/dt(J_F^-1 D_LB) p_B_dot = J_F^-1 (D_LB_dot p_B_dot - J_F_dot theta_dot).
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 from pydrake.common.value import AbstractValue
 from pydrake.solvers import ClarabelSolver, MathematicalProgram
 from pydrake.systems.framework import LeafSystem
@@ -21,6 +22,7 @@ from pydrake.systems.framework import LeafSystem
 from .forces import object_contact_map
 from .hand import HandModel
 from .scenario import InternalForce
+from .smallmat import matmul, matvec, solve, tmatmul, tmatvec
 
 
 def perp(v: np.ndarray) -> np.ndarray:
@@ -38,9 +40,8 @@ class RollingController(LeafSystem):
         self._kp, self._kv = np.asarray(kp, float), np.asarray(kv, float)
         self._I_M = len(kp)
         self._n = len(hand.fingers)
-        self._fv, self._ov = hand.finger_v, hand.object_v
-        self._ixF, self._ixB = np.ix_(self._fv, self._fv), np.ix_(self._ov, self._ov)
-        self._fobj = np.array([fc.object for fc in grasp.finger_contacts])
+        self._fv, self._ov = np.asarray(hand.finger_v, np.int64), np.asarray(hand.object_v, np.int64)
+        self._fobj = np.array([fc.object for fc in grasp.finger_contacts], np.int64)
         self._R_f = np.array([grasp.objects[i].radius for i in self._fobj])
         self._nu = plant.num_actuators()
         self._force = internal_force
@@ -48,7 +49,7 @@ class RollingController(LeafSystem):
         self._mu_O = np.array([oc.friction for oc in grasp.object_contacts])
         # position of each finger joint (finger by finger) in the actuator vector
         order = {int(v): a for a, v in enumerate(hand.actuated_v)}
-        self._act_of_fv = np.array([order[int(v)] for v in hand.finger_v])
+        self._act_of_fv = np.array([order[int(v)] for v in hand.finger_v], np.int64)
         nx = plant.num_multibody_states()
         self.state_input = self.DeclareVectorInputPort("plant_state", nx)
         self.geometry_input = self.DeclareAbstractInputPort("geometry", AbstractValue.Make(None))
@@ -73,52 +74,20 @@ class RollingController(LeafSystem):
 
     # --- eq. 25-26 -------------------------------------------------------
     def terms(self, x, geom, desired):
-        """What eq. 25 needs at state x: (J, W, F, (M_B, h_B)).
-
-        J holds the n 2x2 diagonal blocks of J_F (eq. 23): for the contact
-        material point P of finger j, [z x (P - o1), z x (P - o2)] from the
-        joint origins, equal to the plant's CalcJacobianTranslationalVelocity
-        (tests/test_sim.py). W = B^T D_LB^T; F is eq. 26. M and h = C v - tau_g
-        come from the plant."""
+        """What eq. 25 needs at state x: (J, W, F, (M_B, h_B)), see `eq26`.
+        M and h = C v - tau_g come from the plant."""
         plant, ctx = self._plant, self._ctx
         plant.SetPositionsAndVelocities(ctx, x)
         M = plant.CalcMassMatrix(ctx)
         h = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)
-        M_F, M_B = M[self._ixF], M[self._ixB]
-        h_F, h_B = h[self._fv], h[self._ov]
-        P, o1, o2 = geom.contact_W, geom.o1, geom.o2
-        d1, d2 = P - o1, P - o2
-        n = len(P)
-        # J_j = [[-d1y, -d2y], [d1x, d2x]],  J_j^-1 = [[d2x, d2y], [-d1x, -d1y]] / (d1 x d2)
-        J = np.empty((n, 2, 2))
-        J[:, 0, 0], J[:, 0, 1], J[:, 1, 0], J[:, 1, 1] = -d1[:, 1], -d2[:, 1], d1[:, 0], d2[:, 0]
-        det = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])[:, None]
-        Ji = np.empty((n, 2, 2))
-        Ji[:, 0, :], Ji[:, 1, :] = d2 / det, -d1 / det
-        w1 = geom.theta_dot[0::2]
-        w2 = w1 + geom.theta_dot[1::2]  # link-2 angular rate psi_dot
-        # a = D_LB_dot p_B_dot - J_F_dot theta_dot: r = R u with u_dot = psi_dot e(psi),
-        # D_dot p_dot = omega (-r_dot_y, r_dot_x); J_dot theta_dot = -w1^2 (o2 - o1) - w2^2 (P - o2)
-        k = (self._R_f * w2 * geom.pdot_B[2::3][self._fobj])[:, None]
-        a = k * (geom.pad_dir @ self._PERP) + (w1 * w1)[:, None] * (o2 - o1) + (w2 * w2)[:, None] * d2
-        D_LB, B = geom.D_LB, geom.B
-        DB = D_LB @ B
-        JDB = (Ji @ DB.reshape(n, 2, -1)).reshape(2 * n, -1)  # J_F^-1 D_LB B
-        Mbar = B.T @ M_B @ B + JDB.T @ M_F @ JDB
-        y = M_F @ (Ji @ a[:, :, None]).reshape(-1) + h_F
-        hbar = B.T @ h_B + DB.T @ (Ji.transpose(0, 2, 1) @ y.reshape(n, 2, 1)).reshape(-1)
-        I_M = self._I_M
-        zd, zd_dot, zd_ddot = desired[:I_M], desired[I_M : 2 * I_M], desired[2 * I_M :]
-        F = Mbar @ (zd_ddot - self._kv * (geom.zeta_dot - zd_dot) - self._kp * (geom.zeta - zd)) + hbar
-        return J, DB.T, F, (M_B, h_B)
-
-    _PERP = np.array([[0.0, 1.0], [-1.0, 0.0]])  # v @ _PERP = (-v_y, v_x)
+        J, W, F, M_B, h_B = eq26(
+            M, h, self._fv, self._ov, geom.contact_W, geom.o1, geom.o2, geom.theta_dot, geom.pdot_B,
+            geom.pad_dir, geom.D_LB, geom.B, geom.zeta, geom.zeta_dot, self._R_f, self._fobj, desired, self._kp, self._kv,
+        )  # fmt: skip
+        return J, W, F, (M_B, h_B)
 
     def _internal_world(self, local, geom):
-        """World contact forces from (normal, tangential) components; the
-        normal is -u (into the object), the tangent perp(normal)."""
-        ln = local.reshape(-1, 2)
-        return (geom.u * -ln[:, :1] + (geom.u @ self._PERP) * -ln[:, 1:]).ravel()
+        return internal_world(local, geom.u)
 
     def _calc_tau(self, context, output):
         output.SetFromVector(self.tau(context))
@@ -140,19 +109,13 @@ class RollingController(LeafSystem):
             discrete_state.get_mutable_vector(self._tau).SetFromVector(self.tau(context, local))
 
     def tau(self, context, f_int_local=None) -> np.ndarray:
-        """Eq. 25 for the current inputs, in actuator order:
-        f_CB = W^+ F + (I - W^+ W) f_int,  W^+ = W^T (W W^T)^-1, tau = J_F^T f_CB."""
+        """Eq. 25 for the current inputs, in actuator order."""
         x = self.state_input.Eval(context)
         geom = self.geometry_input.Eval(context)
         J, W, F, _ = self.terms(x, geom, self.desired_input.Eval(context))
         if f_int_local is None:
             f_int_local = context.get_discrete_state(self._f_int).value()
-        f_int = self._internal_world(f_int_local, geom)
-        Y = np.linalg.solve(W @ W.T, np.column_stack([F, W @ f_int]))
-        f_cmd = f_int + W.T @ (Y[:, 0] - Y[:, 1])
-        u = np.empty(self._nu)
-        u[self._act_of_fv] = (J.transpose(0, 2, 1) @ f_cmd.reshape(-1, 2, 1)).reshape(-1)
-        return u
+        return eq25(J, W, F, internal_world(f_int_local, geom.u), self._act_of_fv, self._nu)
 
     # --- internal-force command --------------------------------------------
     def internal_force_qp(self, x, geom, desired):
@@ -194,7 +157,7 @@ class RollingController(LeafSystem):
             return None
         f_int = N @ result.get_x_val()
         n_dir = -geom.u
-        t_dir = n_dir @ self._PERP
+        t_dir = np.column_stack([-n_dir[:, 1], n_dir[:, 0]])
         fi = f_int.reshape(-1, 2)
         return np.column_stack([(fi * n_dir).sum(1), (fi * t_dir).sum(1)]).ravel()
 
@@ -205,3 +168,100 @@ class RollingController(LeafSystem):
             self.qp_failures += 1
             return
         discrete_state.get_mutable_vector(self._f_int).SetFromVector(local)
+
+
+@njit(cache=True, error_model="numpy")
+def eq26(M, h, fv, ov, P, o1, o2, theta_dot, pdot_B, pad_dir, D_LB, B, zeta, zeta_dot, R_f, fobj, desired, kp, kv):
+    """J (n x 2 x 2 diagonal blocks of J_F, eq. 23), W = B^T D_LB^T and F of
+    eq. 26, with M_B and h_B (rows/columns ov of the plant's M and h).
+
+    J_j = [z x (P_j - o1_j), z x (P_j - o2_j)] at the contact point P_j of
+    finger j (equal to the plant's CalcJacobianTranslationalVelocity,
+    tests/test_sim.py). d/dt(J_F^-1 D_LB) p_B_dot = J_F^-1 a with
+    a_j = D_LB_dot p_B_dot - J_F_dot theta_dot, total time derivatives (the
+    contact point moves): r = R u, u_dot = psi_dot e(psi), so
+    D_LB_dot p_B_dot = omega_B psi_dot R e^perp; P = o2 + s e(psi) + ..., so
+    J_F_dot theta_dot = -w1^2 (o2 - o1) - w2^2 (P - o2) + w2 s_dot e^perp
+    (tests/test_controller.py checks this against finite differences):
+      Mbar_B = B^T M_B B + (J_F^-1 D_LB B)^T M_F (J_F^-1 D_LB B)
+      hbar_B = B^T h_B + (D_LB B)^T J_F^-T (M_F J_F^-1 a + h_F)."""
+    n, I_M, nB = P.shape[0], B.shape[1], ov.size
+    nF = 2 * n
+    M_F, M_B, h_F, h_B = np.empty((nF, nF)), np.empty((nB, nB)), h[fv], h[ov]
+    for a in range(nF):
+        for b in range(nF):
+            M_F[a, b] = M[fv[a], fv[b]]
+    for a in range(nB):
+        for b in range(nB):
+            M_B[a, b] = M[ov[a], ov[b]]
+    J, Ji, Jia = np.empty((n, 2, 2)), np.empty((n, 2, 2)), np.empty(nF)
+    DB = matmul(D_LB, B)
+    JDB = np.empty((nF, I_M))
+    for j in range(n):
+        d1x, d1y = P[j, 0] - o1[j, 0], P[j, 1] - o1[j, 1]
+        d2x, d2y = P[j, 0] - o2[j, 0], P[j, 1] - o2[j, 1]
+        J[j, 0, 0], J[j, 0, 1], J[j, 1, 0], J[j, 1, 1] = -d1y, -d2y, d1x, d2x
+        det = d1x * d2y - d1y * d2x
+        Ji[j, 0, 0], Ji[j, 0, 1], Ji[j, 1, 0], Ji[j, 1, 1] = d2x / det, d2y / det, -d1x / det, -d1y / det
+        w1 = theta_dot[2 * j]
+        w2 = w1 + theta_dot[2 * j + 1]  # link-2 angular rate psi_dot
+        i = fobj[j]
+        px, py = -pad_dir[j, 1], pad_dir[j, 0]  # e(psi)^perp
+        o21x, o21y = o2[j, 0] - o1[j, 0], o2[j, 1] - o1[j, 1]
+        # s_dot: rate of the contact point along the pad, from s = (P - o2) . e(psi)
+        s_dot = (
+            (pdot_B[3 * i] + w1 * o21y) * pad_dir[j, 0]
+            + (pdot_B[3 * i + 1] - w1 * o21x) * pad_dir[j, 1]
+            + R_f[j] * w2
+            + w2 * (d2x * px + d2y * py)
+        )
+        k = w2 * (R_f[j] * pdot_B[3 * i + 2] - s_dot)
+        ax = k * px + w1 * w1 * o21x + w2 * w2 * d2x
+        ay = k * py + w1 * w1 * o21y + w2 * w2 * d2y
+        Jia[2 * j] = Ji[j, 0, 0] * ax + Ji[j, 0, 1] * ay
+        Jia[2 * j + 1] = Ji[j, 1, 0] * ax + Ji[j, 1, 1] * ay
+        for c in range(I_M):
+            JDB[2 * j, c] = Ji[j, 0, 0] * DB[2 * j, c] + Ji[j, 0, 1] * DB[2 * j + 1, c]
+            JDB[2 * j + 1, c] = Ji[j, 1, 0] * DB[2 * j, c] + Ji[j, 1, 1] * DB[2 * j + 1, c]
+    Mbar = tmatmul(B, matmul(M_B, B)) + tmatmul(JDB, matmul(M_F, JDB))
+    y = matvec(M_F, Jia) + h_F
+    z = np.empty(nF)
+    for j in range(n):  # J_j^-T y_j
+        z[2 * j] = Ji[j, 0, 0] * y[2 * j] + Ji[j, 1, 0] * y[2 * j + 1]
+        z[2 * j + 1] = Ji[j, 0, 1] * y[2 * j] + Ji[j, 1, 1] * y[2 * j + 1]
+    hbar = tmatvec(B, h_B) + tmatvec(DB, z)
+    e = np.empty(I_M)
+    for c in range(I_M):
+        e[c] = desired[2 * I_M + c] - kv[c] * (zeta_dot[c] - desired[I_M + c]) - kp[c] * (zeta[c] - desired[c])
+    F = matvec(Mbar, e) + hbar
+    return J, DB.T.copy(), F, M_B, h_B
+
+
+@njit(cache=True, error_model="numpy")
+def internal_world(local, u):
+    """World contact forces from (normal, tangential) components per finger
+    contact: the normal is -u (into the object), the tangent its perpendicular."""
+    n = u.shape[0]
+    f = np.empty(2 * n)
+    for j in range(n):
+        fn, ft = local[2 * j], local[2 * j + 1]
+        f[2 * j] = -fn * u[j, 0] + ft * u[j, 1]
+        f[2 * j + 1] = -fn * u[j, 1] - ft * u[j, 0]
+    return f
+
+
+@njit(cache=True, error_model="numpy")
+def eq25(J, W, F, f_int, act_of_fv, nu):
+    """Eq. 25 in actuator order: f_CB = W^+ F + (I - W^+ W) f_int with
+    W^+ = W^T (W W^T)^-1, tau = J_F^T f_CB."""
+    I_M, nF = W.shape
+    rhs = np.empty((I_M, 2))
+    rhs[:, 0] = F
+    rhs[:, 1] = matvec(W, f_int)
+    Y = solve(matmul(W, W.T.copy()), rhs)
+    f = f_int + tmatvec(W, Y[:, 0] - Y[:, 1])
+    tau = np.zeros(nu)
+    for j in range(nF // 2):
+        for c in range(2):
+            tau[act_of_fv[2 * j + c]] = J[j, 0, c] * f[2 * j] + J[j, 1, c] * f[2 * j + 1]
+    return tau

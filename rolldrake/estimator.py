@@ -6,12 +6,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from .grasp import Grasp
 from .hand import HandModel
 from .motion import selection_matrix
+from .smallmat import solve
 
 
 @dataclass
@@ -37,6 +39,53 @@ class GraspGeometry:
     zeta_dot: np.ndarray
 
 
+@njit(cache=True, error_model="numpy")
+def planar_geometry(q, v, obj_q, obj_v, fq1, fq2, o1, yaw, l1, fobj, R, pi, pl, zeta_idx):
+    """The planar grasp at state (q, v). Finger j's pad (link-2 x axis at angle
+    psi_j) touches disc i = fobj[j] at P_j = c_i + R_i u_j, u_j = -(pad normal);
+    discs i, l touch on their line of centres, n_O from l into i. D_LB and D_O
+    are eq. 3's planar blocks [[1, 0, -r_y], [0, 1, r_x]]; B solves eq. 6 with
+    E_L = 0: [D_O; E_B] B = [0; I]."""
+    n, m, r = fobj.size, R.size, pi.size
+    I_M = zeta_idx.size
+    p_B, pdot_B = q[obj_q], v[obj_v]
+    u, P, o2, pad_dir = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
+    pad_s = np.empty(n)
+    D_LB = np.zeros((2 * n, 3 * m))
+    for j in range(n):
+        a1 = yaw[j] + q[fq1[j]]
+        psi = a1 + q[fq2[j]]
+        o2[j, 0], o2[j, 1] = o1[j, 0] + l1[j] * np.cos(a1), o1[j, 1] + l1[j] * np.sin(a1)
+        ex, ey = np.cos(psi), np.sin(psi)
+        pad_dir[j, 0], pad_dir[j, 1] = ex, ey
+        u[j, 0], u[j, 1] = ey, -ex
+        i = fobj[j]
+        rx, ry = R[i] * ey, -R[i] * ex
+        P[j, 0], P[j, 1] = p_B[3 * i] + rx, p_B[3 * i + 1] + ry
+        pad_s[j] = (P[j, 0] - o2[j, 0]) * ex + (P[j, 1] - o2[j, 1]) * ey
+        D_LB[2 * j, 3 * i], D_LB[2 * j, 3 * i + 2] = 1.0, -ry
+        D_LB[2 * j + 1, 3 * i + 1], D_LB[2 * j + 1, 3 * i + 2] = 1.0, rx
+    S = np.zeros((2 * r + I_M, 3 * m))
+    n_O = np.empty((r, 2))
+    for t in range(r):
+        i, l = pi[t], pl[t]
+        dx, dy = p_B[3 * i] - p_B[3 * l], p_B[3 * i + 1] - p_B[3 * l + 1]
+        d = np.sqrt(dx * dx + dy * dy)
+        nx, ny = dx / d, dy / d
+        n_O[t, 0], n_O[t, 1] = nx, ny
+        # object i sees the contact at r_i = -R_i n_O, object l at r_l = +R_l n_O; the l block is negated
+        S[2 * t, 3 * i], S[2 * t, 3 * i + 2] = 1.0, R[i] * ny
+        S[2 * t + 1, 3 * i + 1], S[2 * t + 1, 3 * i + 2] = 1.0, -R[i] * nx
+        S[2 * t, 3 * l], S[2 * t, 3 * l + 2] = -1.0, R[l] * ny
+        S[2 * t + 1, 3 * l + 1], S[2 * t + 1, 3 * l + 2] = -1.0, -R[l] * nx
+    rhs = np.zeros((2 * r + I_M, I_M))
+    for k in range(I_M):
+        S[2 * r + k, zeta_idx[k]] = 1.0
+        rhs[2 * r + k, k] = 1.0
+    B = solve(S, rhs)
+    return p_B, pdot_B, u, P, o2, pad_dir, pad_s, n_O, D_LB, S[: 2 * r].copy(), B
+
+
 class ZetaEstimator(LeafSystem):
     """Input `plant_state`; outputs `zeta`, `zeta_dot` (I_M) and `geometry`."""
 
@@ -49,36 +98,24 @@ class ZetaEstimator(LeafSystem):
         self._obj_q = np.array([d.q + k for d in hand.objects for k in range(3)])
         self._obj_v = np.array([d.v + k for d in hand.objects for k in range(3)])
         self._zeta_q, self._zeta_v = self._obj_q[self._zeta_idx], self._obj_v[self._zeta_idx]
-        self._fq1 = np.array([f.joint_q[0] for f in hand.fingers])
-        self._fq2 = np.array([f.joint_q[1] for f in hand.fingers])
         self._fv = np.array([v for f in hand.fingers for v in f.joint_v])
-        self._o1 = np.array([f.o1 for f in hand.fingers])
-        self._yaw = np.array([f.yaw for f in hand.fingers])
-        self._l1 = np.array([f.l1 for f in hand.fingers])[:, None]
-        self._fobj = np.array([fc.object for fc in grasp.finger_contacts])
-        self._R = np.array([o.radius for o in grasp.objects])
-        self._pi = np.array([oc.i for oc in grasp.object_contacts], dtype=int)
-        self._pl = np.array([oc.l for oc in grasp.object_contacts], dtype=int)
-        m, r, n = grasp.m, grasp.r, grasp.n
-        self._rhs = np.vstack([np.zeros((2 * r, self._I_M)), np.eye(self._I_M)])
-        # S = [D_O; E_B] (eq. 5 with E_L = 0); the D_O rows are written in place
-        self._S = np.vstack([np.zeros((2 * r, 3 * m)), E_B])
-        # flat indices of the non-constant entries of D_LB (2n x 3m) and D_O in S:
-        # block [[1, 0, -y], [0, 1, x]] at rows 2j.., columns 3i..
-        cols = 3 * m
-        j, i = np.arange(n), self._fobj
-        self._lb_one = np.r_[2 * j * cols + 3 * i, (2 * j + 1) * cols + 3 * i + 1]
-        self._lb_y = 2 * j * cols + 3 * i + 2
-        self._lb_x = (2 * j + 1) * cols + 3 * i + 2
-        t = np.arange(r)
-        self._o_one_i = np.r_[2 * t * cols + 3 * self._pi, (2 * t + 1) * cols + 3 * self._pi + 1]
-        self._o_one_l = np.r_[2 * t * cols + 3 * self._pl, (2 * t + 1) * cols + 3 * self._pl + 1]
-        self._o_y = np.r_[2 * t * cols + 3 * self._pi + 2, 2 * t * cols + 3 * self._pl + 2]
-        self._o_x = np.r_[(2 * t + 1) * cols + 3 * self._pi + 2, (2 * t + 1) * cols + 3 * self._pl + 2]
-        self._S.flat[self._o_one_i] = 1.0
-        self._S.flat[self._o_one_l] = -1.0
-        self._Ri, self._Rl = self._R[self._pi, None], self._R[self._pl, None]
-        self._shape_LB = (2 * n, cols)
+        self._o1 = np.array([f.o1 for f in hand.fingers], float)
+        self._consts = (
+            self._obj_q,
+            self._obj_v,
+            np.array([f.joint_q[0] for f in hand.fingers]),
+            np.array([f.joint_q[1] for f in hand.fingers]),
+            self._o1,
+            np.array([f.yaw for f in hand.fingers], float),
+            np.array([f.l1 for f in hand.fingers], float),
+            np.array([fc.object for fc in grasp.finger_contacts]),
+            np.array([o.radius for o in grasp.objects], float),
+            np.array([oc.i for oc in grasp.object_contacts], dtype=np.int64),
+            np.array([oc.l for oc in grasp.object_contacts], dtype=np.int64),
+            self._zeta_idx,
+        )
+        if 2 * grasp.r + self._I_M != 3 * grasp.m:
+            raise ValueError(f"zeta selection: [D_O; E_B] must be square (2r + I_M = 3m), got {2 * grasp.r + self._I_M} x {3 * grasp.m}")
         self.state_input = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
         self.geometry_output = self.DeclareAbstractOutputPort(
             "geometry", lambda: AbstractValue.Make(None), self._calc_geometry
@@ -89,28 +126,7 @@ class ZetaEstimator(LeafSystem):
     def geometry(self, x: np.ndarray) -> GraspGeometry:
         """The geometry for plant state x (also usable outside a Diagram)."""
         q, v = x[: self._nq], x[self._nq :]
-        p_B, pdot_B = q[self._obj_q], v[self._obj_v]
-        c = p_B.reshape(-1, 3)[:, :2]
-        a1 = self._yaw + q[self._fq1]
-        psi = a1 + q[self._fq2]
-        o2 = self._o1 + self._l1 * np.column_stack([np.cos(a1), np.sin(a1)])
-        pad_dir = np.column_stack([np.cos(psi), np.sin(psi)])
-        u = np.column_stack([pad_dir[:, 1], -pad_dir[:, 0]])  # -(pad normal)
-        r = self._R[self._fobj, None] * u
-        P = c[self._fobj] + r
-        D_LB = np.zeros(self._shape_LB)
-        D_LB.flat[self._lb_one] = 1.0
-        D_LB.flat[self._lb_y] = -r[:, 1]
-        D_LB.flat[self._lb_x] = r[:, 0]
-        d = c[self._pi] - c[self._pl]
-        n_O = d / np.sqrt((d * d).sum(axis=1))[:, None]
-        # object i sees the contact at -R_i n_O, object l at +R_l n_O; the l block is negated
-        r_i, r_l = -self._Ri * n_O, self._Rl * n_O
-        S = self._S.copy()
-        S.flat[self._o_y] = np.r_[-r_i[:, 1], r_l[:, 1]]
-        S.flat[self._o_x] = np.r_[r_i[:, 0], -r_l[:, 0]]
-        D_O = S[: 2 * len(d)]
-        B = np.linalg.solve(S, self._rhs)  # eq. 6 with E_L = 0: [D_O; E_B] B = [0; I]
+        p_B, pdot_B, u, P, o2, pad_dir, pad_s, n_O, D_LB, D_O, B = planar_geometry(q, v, *self._consts)
         return GraspGeometry(
             p_B=p_B,
             pdot_B=pdot_B,
@@ -120,7 +136,7 @@ class ZetaEstimator(LeafSystem):
             o1=self._o1,
             o2=o2,
             pad_dir=pad_dir,
-            pad_s=((P - o2) * pad_dir).sum(axis=1),
+            pad_s=pad_s,
             n_O=n_O,
             D_LB=D_LB,
             D_O=D_O,
