@@ -20,24 +20,34 @@ from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.systems.primitives import TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
 
 from rolldrake.grasp import load_grasp
-from rolldrake.hand import add_hand_and_objects, describe_hand, initial_state, resolve
+from rolldrake.hand import add_hand_and_objects, describe_hand, resolve
 from rolldrake.scenario import load_scenario
 from rolldrake.simulation import make_simulator, make_tracking_diagram
 
 
-def tracking_wall(sc) -> float:
-    sim = make_simulator(make_tracking_diagram(sc, None), sc)
+def tracking_wall(sc):
+    """Wall time of one tracking run, and its logged (t, tau, state)."""
+    ts = make_tracking_diagram(sc, None)
+    sim = make_simulator(ts, sc)
     t0 = time.perf_counter()
     sim.AdvanceTo(sc.duration)
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    root = sim.get_context()
+    tau, state = (ts.loggers[k].FindLog(root) for k in ("tau", "state"))
+    return wall, (tau.sample_times(), tau.data(), state.data())
 
 
-def pd_wall(sc) -> tuple[float, int]:
-    """The plant with the hand's joints held by built-in PD actuators pressing
-    the pads 1 mm into the discs (the grasp of the tracking run)."""
+def pd_wall(sc, run) -> tuple[float, int]:
+    """The same plant in the same grasp with no Python in the loop: the tracking
+    run replayed by Drake's built-in PD-controlled joint actuators, which follow
+    its logged joint trajectory with its logged torques as feed-forward
+    (TrajectorySources, all C++). Returns the wall time and the number of
+    contacts at the end (five, as in the tracking run)."""
+    t, tau, state = run
     grasp = load_grasp(resolve(sc.grasp))
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(sc.plant, builder)
@@ -47,28 +57,23 @@ def pd_wall(sc) -> tuple[float, int]:
         plant.get_joint_actuator(JointActuatorIndex(a)).set_controller_gains(PdControllerGains(p=30.0, d=0.3))
     plant.Finalize()
     hand = describe_hand(plant, grasp)
-    poses = {o.name: (*o.position, 0.0) for o in grasp.objects}
-    x0 = initial_state(plant, hand, grasp, poses)
-    shrunk = [type(o)(o.name, o.radius - 0.001, o.mass, o.position) for o in grasp.objects]
-    g_in = type(grasp)(**{**grasp.__dict__, "objects": tuple(shrunk)})
-    x_press = initial_state(plant, hand, g_in, poses)
+    nq = plant.num_positions()
     for f in hand.fingers:
-        inst = f.link2.model_instance()
-        q_des = x_press[list(f.joint_q)]
-        src = builder.AddSystem(ConstantVectorSource(np.r_[q_des, 0.0, 0.0]))
-        builder.Connect(src.get_output_port(), plant.get_desired_state_input_port(inst))
-    zero = builder.AddSystem(ConstantVectorSource(np.zeros(plant.num_actuators())))
-    builder.Connect(zero.get_output_port(), plant.get_actuation_input_port())
+        rows = list(f.joint_q) + [nq + v for v in f.joint_v]
+        src = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(t, state[rows])))
+        builder.Connect(src.get_output_port(), plant.get_desired_state_input_port(f.link2.model_instance()))
+    ff = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(t, tau)))
+    builder.Connect(ff.get_output_port(), plant.get_actuation_input_port())
     diagram = builder.Build()
     sim = Simulator(diagram)
     ctx = plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
-    plant.SetPositionsAndVelocities(ctx, x0)
+    plant.SetPositionsAndVelocities(ctx, state[:, 0])
     sim.Initialize()
     t0 = time.perf_counter()
-    sim.AdvanceTo(sc.duration)
+    sim.AdvanceTo(min(sc.duration, t[-1]))
     wall = time.perf_counter() - t0
-    n_contacts = plant.get_contact_results_output_port().Eval(ctx)
-    n = n_contacts.num_point_pair_contacts() + n_contacts.num_hydroelastic_contacts()
+    results = plant.get_contact_results_output_port().Eval(ctx)
+    n = results.num_point_pair_contacts() + results.num_hydroelastic_contacts()
     return wall, n
 
 
@@ -104,7 +109,8 @@ def main():
         sc = load_scenario(contact_model=model)
         tracks, floors, ratios = [], [], []
         for _ in range(args.repeat):  # interleaved, so a drift of the machine's speed hits both
-            t, (f, n_contacts) = tracking_wall(sc), pd_wall(sc)
+            t, run = tracking_wall(sc)
+            f, n_contacts = pd_wall(sc, run)
             tracks.append(t)
             floors.append(f)
             ratios.append(t / f)

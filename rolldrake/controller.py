@@ -25,10 +25,6 @@ from .scenario import InternalForce
 from .smallmat import matmul, matvec, solve, tmatmul, tmatvec
 
 
-def perp(v: np.ndarray) -> np.ndarray:
-    return np.array([-v[1], v[0]])
-
-
 class RollingController(LeafSystem):
     """Inputs `plant_state`, `geometry` (from ZetaEstimator), `zeta_desired`
     ([zeta_d, zeta_d_dot, zeta_d_ddot]); output `tau` (actuator order)."""
@@ -124,34 +120,18 @@ class RollingController(LeafSystem):
         the cone of friction friction_margin * mu. Returns local components
         (normal, tangential) per finger contact, or None if infeasible."""
         J, W, F, (M_B, h_B) = self.terms(x, geom, desired)
-        f_0 = W.T @ np.linalg.solve(W @ W.T, F)  # (B^T D_LB^T)^+ F
-        _, _, Vt = np.linalg.svd(W)
-        N = Vt[W.shape[0] :].T  # orthonormal basis of Ker W (N_B)
-        D_LB, D_O = geom.D_LB, geom.D_O
-        C, c = object_contact_map(D_LB, D_O, M_B, h_B)  # eq. 11, D_O_dot p_B_dot neglected
-        rows, lows = [], []
-        fmin, marg = self._force.min_normal, self._force.friction_margin
-
-        def cone(Gk, g0, normal, mu):
-            # force = Gk k + g0 (2-vector); normal . force >= fmin; |t . force| <= m mu normal . force
-            t = perp(normal)
-            m = marg * mu
-            rows.extend([normal @ Gk, (m * normal - t) @ Gk, (m * normal + t) @ Gk])
-            lows.extend([fmin - normal @ g0, -(m * normal - t) @ g0, -(m * normal + t) @ g0])
-
-        for j in range(self._n):
-            cone(N[2 * j : 2 * j + 2], f_0[2 * j : 2 * j + 2], -geom.u[j], self._mu[j])
-        for t_idx in range(len(geom.n_O)):
-            n_li = geom.n_O[t_idx]
-            cone(C[2 * t_idx : 2 * t_idx + 2] @ N, C[2 * t_idx : 2 * t_idx + 2] @ f_0 + c[2 * t_idx : 2 * t_idx + 2], n_li, self._mu_O[t_idx])
+        N = np.linalg.svd(W)[2][W.shape[0] :].T  # orthonormal basis of Ker W (N_B)
+        C, c = object_contact_map(geom.D_LB, geom.D_O, M_B, h_B)  # eq. 11, D_O_dot p_B_dot neglected
+        f = self._force
+        rows, lows = cone_rows(W, F, N, C, c, geom.u, geom.n_O, self._mu, self._mu_O, f.min_normal, f.friction_margin)
         if self._qp is None:  # min |k|^2 s.t. rows k >= lows; built once, coefficients updated
             prog = MathematicalProgram()
             k = prog.NewContinuousVariables(N.shape[1], "k")
-            binding = prog.AddLinearConstraint(np.array(rows), np.array(lows), np.full(len(lows), np.inf), k)
+            binding = prog.AddLinearConstraint(rows, lows, np.full(len(lows), np.inf), k)
             prog.AddQuadraticCost(2.0 * np.eye(N.shape[1]), np.zeros(N.shape[1]), k, is_convex=True)
             self._qp = (prog, binding)
         prog, binding = self._qp
-        binding.evaluator().UpdateCoefficients(np.array(rows), np.array(lows), np.full(len(lows), np.inf))
+        binding.evaluator().UpdateCoefficients(rows, lows, np.full(len(lows), np.inf))
         result = self._qp_solver.Solve(prog)
         if not result.is_success():
             return None
@@ -265,3 +245,29 @@ def eq25(J, W, F, f_int, act_of_fv, nu):
         for c in range(2):
             tau[act_of_fv[2 * j + c]] = J[j, 0, c] * f[2 * j] + J[j, 1, c] * f[2 * j + 1]
     return tau
+
+
+@njit(cache=True, error_model="numpy")
+def cone_rows(W, F, N, C, c, u, n_O, mu, mu_O, fmin, margin):
+    """The internal-force QP's constraints rows k >= lows: with
+    f_CB = f_0 + N k, f_0 = W^+ F, every finger force (normal -u_j) and every
+    eq. 11 force between objects, f_CO = C f_CB + c (normal n_O), has normal
+    component >= fmin and lies in the cone of friction margin * mu."""
+    n, r, k = u.shape[0], n_O.shape[0], N.shape[1]
+    f_0 = tmatvec(W, solve(matmul(W, W.T.copy()), F.reshape(-1, 1))[:, 0])
+    rows, lows = np.empty((3 * (n + r), k)), np.empty(3 * (n + r))
+    CN, Cf = matmul(C, N), matvec(C, f_0) + c
+    for s in range(n + r):
+        if s < n:
+            nx, ny, m = -u[s, 0], -u[s, 1], margin * mu[s]
+            Gx, Gy, gx, gy = N[2 * s], N[2 * s + 1], f_0[2 * s], f_0[2 * s + 1]
+        else:
+            t = s - n
+            nx, ny, m = n_O[t, 0], n_O[t, 1], margin * mu_O[t]
+            Gx, Gy, gx, gy = CN[2 * t], CN[2 * t + 1], Cf[2 * t], Cf[2 * t + 1]
+        tx, ty = -ny, nx
+        for sign_row, (ax, ay) in enumerate(((nx, ny), (m * nx - tx, m * ny - ty), (m * nx + tx, m * ny + ty))):
+            rows[3 * s + sign_row] = ax * Gx + ay * Gy
+            lows[3 * s + sign_row] = -(ax * gx + ay * gy)
+        lows[3 * s] += fmin
+    return rows, lows

@@ -16,7 +16,7 @@ from .motion import selection_matrix
 from .smallmat import solve
 
 
-@dataclass
+@dataclass(slots=True)
 class GraspGeometry:
     """The grasp as it is now. Contact points are recomputed from the current
     state every time: a disc touches a pad at the foot of the perpendicular
@@ -145,12 +145,17 @@ class ZetaEstimator(LeafSystem):
             zeta_dot=pdot_B[self._zeta_idx],
         )
 
+    def zeta_of(self, x: np.ndarray) -> np.ndarray:
+        """zeta = E_B p_B (eq. 27) of plant state(s) x (states as columns);
+        the loggers record the plant state, and zeta is read from it."""
+        return x[self._zeta_q]
+
     def _calc_geometry(self, context, output):
         output.set_value(self.geometry(self.state_input.Eval(context)))
 
     def _calc_zeta(self, context, output):
         """zeta = E_B p_B (eq. 27), read straight from the state."""
-        output.SetFromVector(self.state_input.Eval(context)[self._zeta_q])
+        output.SetFromVector(self.zeta_of(self.state_input.Eval(context)))
 
     def _calc_zeta_dot(self, context, output):
         output.SetFromVector(self.state_input.Eval(context)[self._nq + self._zeta_v])

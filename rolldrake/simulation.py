@@ -103,7 +103,6 @@ def make_tracking_diagram(sc: Scenario, meshcat: Meshcat | None = None) -> Track
 
     dt = sc.log_period
     loggers = {
-        "zeta": LogVectorOutput(estimator.zeta_output, builder, dt),
         "zeta_desired": LogVectorOutput(source.get_output_port(), builder, dt),
         "state": LogVectorOutput(plant.get_state_output_port(), builder, dt),
         "tau": LogVectorOutput(controller.tau_output, builder, dt),
@@ -241,7 +240,7 @@ def simulate_tracking(sc: Scenario, out_dir: Path, meshcat: Meshcat | None = Non
 def _check(ts: TrackingSystem, root, sc: Scenario, checked: int):
     """Look at the samples logged since the last check."""
     contacts = ts.loggers["contacts"].FindLog(root).data()
-    zeta = ts.loggers["zeta"].FindLog(root).data()
+    zeta = ts.estimator.zeta_of(ts.loggers["state"].FindLog(root).data())
     zd = ts.loggers["zeta_desired"].FindLog(root).data()[: zeta.shape[0]]
     times = ts.loggers["contacts"].FindLog(root).sample_times()
     k = len(ts.monitor.names)
@@ -267,7 +266,7 @@ def _check(ts: TrackingSystem, root, sc: Scenario, checked: int):
 def collect_log(ts: TrackingSystem, root) -> dict:
     """Arrays on the logger's sample times: t, zeta, zeta_d, p_B, q, tau, f_normal, slip_speed."""
     L = {k: lg.FindLog(root) for k, lg in ts.loggers.items()}
-    t = L["zeta"].sample_times()
+    t = L["state"].sample_times()
     n_t = len(t)
     I_M = len(ts.zeta)
     state = L["state"].data()[:, :n_t]
@@ -279,7 +278,7 @@ def collect_log(ts: TrackingSystem, root) -> dict:
     contacts = L["contacts"].data()[:, :n_t]
     return {
         "t": t,
-        "zeta": L["zeta"].data()[:, :n_t].T,
+        "zeta": ts.estimator.zeta_of(state).T,
         "zeta_d": L["zeta_desired"].data()[:I_M, :n_t].T,
         "p_B": np.transpose(p_B, (2, 1, 0)),  # (T, m, 3): x, y, phi per object
         "q": q[fv].T,
