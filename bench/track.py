@@ -12,6 +12,7 @@ In one run, side by side:
 from __future__ import annotations
 
 import argparse
+import copy
 import statistics
 import time
 
@@ -77,47 +78,77 @@ def pd_wall(sc, run) -> tuple[float, int]:
     return wall, n
 
 
-def per_call(sc, repeat=2000) -> tuple[float, float]:
+def per_call(sc, repeat=2000) -> dict:
+    """Median warm cost of one call of each piece, 0.3 s into the run."""
     ts = make_tracking_diagram(sc, None)
     sim = make_simulator(ts, sc)
     root = sim.get_mutable_context()
-    ctx = ts.plant.GetMyMutableContextFromRoot(root)
     sim.AdvanceTo(0.3)
-    x = ts.plant.GetPositionsAndVelocities(ctx)
-    c_ctx = ts.controller.GetMyContextFromRoot(root)
-    out = ts.controller.tau_output.Allocate().get_mutable_value()
+    x = ts.plant.GetPositionsAndVelocities(ts.plant.GetMyContextFromRoot(root))
+    c, c_ctx = ts.controller, ts.controller.GetMyContextFromRoot(root)
+    geom = ts.estimator.geometry(x)
+    desired = c.desired_input.Eval(c_ctx)
+    m_ctx = ts.monitor.GetMyContextFromRoot(root)
+    m_out = ts.monitor.contacts_output.Allocate().get_mutable_value()
 
-    def med(fn):
+    def med(fn, n=repeat):
         for _ in range(50):
             fn()
         t = []
-        for _ in range(repeat):
+        for _ in range(n):
             t0 = time.perf_counter()
             fn()
             t.append(time.perf_counter() - t0)
         return statistics.median(t)
 
-    return med(lambda: ts.controller._calc_tau(c_ctx, out)), med(lambda: ts.estimator.geometry(x))
+    return {
+        "controller (eq. 25 torque)": med(lambda: c.tau(c_ctx)),
+        "estimator (geometry)": med(lambda: ts.estimator.geometry(x)),
+        "internal-force QP": med(lambda: c.internal_force_qp(x, geom, desired), repeat // 10),
+        "contact monitor": med(lambda: ts.monitor._calc(m_ctx, m_out)),
+    }
+
+
+def variant(sc, control_period, log_period):
+    sc = copy.deepcopy(sc)
+    sc.control_period, sc.log_period = control_period, log_period
+    return sc
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args()
-    print(f"{'contact':<13} {'tracking [s]':>12} {'PD floor [s]':>12} {'ratio':>6} {'x real time':>11}  (1 s simulated, medians of {args.repeat} interleaved runs; ratio = median of per-pair ratios)")
+    print(f"1 s simulated; medians of {args.repeat} interleaved runs; ratio = median of per-run ratios to the PD floor")
+    print(f"{'contact':<13} {'run':<34} {'wall [s]':>8} {'ratio':>6} {'x real time':>11}")
     for model in ("point", "hydroelastic"):
         sc = load_scenario(contact_model=model)
-        tracks, floors, ratios = [], [], []
-        for _ in range(args.repeat):  # interleaved, so a drift of the machine's speed hits both
-            t, run = tracking_wall(sc)
-            f, n_contacts = pd_wall(sc, run)
-            tracks.append(t)
+        runs = {
+            f"default ({1 / sc.control_period:.0f} Hz eq. 25, {1 / sc.log_period:.0f} Hz log)": sc,
+            "500 Hz eq. 25, 250 Hz log": variant(sc, 0.002, 0.004),
+        }
+        walls = {k: [] for k in runs}
+        ratios = {k: [] for k in runs}
+        floors, contacts = [], []
+        tracking_wall(sc)  # load the compiled kernels
+        for _ in range(args.repeat):  # interleaved, so a drift of the machine's speed hits all alike
+            w = {}
+            for name, s in runs.items():
+                w[name], run = tracking_wall(s)
+                if s is sc:
+                    f, n = pd_wall(sc, run)
             floors.append(f)
-            ratios.append(t / f)
-        track, floor, ratio = (statistics.median(v) for v in (tracks, floors, ratios))
-        print(f"{model:<13} {track:>12.3f} {floor:>12.3f} {ratio:>6.2f} {sc.duration / track:>11.2f}  (PD run ends with {n_contacts} contacts)")
-    ctl, est = per_call(load_scenario())
-    print(f"controller _calc_tau per call: {ctl * 1e6:.1f} us (median); estimator geometry: {est * 1e6:.1f} us")
+            contacts.append(n)
+            for name in runs:
+                walls[name].append(w[name])
+                ratios[name].append(w[name] / f)
+        floor = statistics.median(floors)
+        print(f"{model:<13} {'PD floor (replay, no Python)':<34} {floor:>8.3f} {1.0:>6.2f} {1 / floor:>11.2f}  ({min(contacts)}-{max(contacts)} contacts at the end)")
+        for name in runs:
+            wall = statistics.median(walls[name])
+            print(f"{model:<13} {name:<34} {wall:>8.3f} {statistics.median(ratios[name]):>6.2f} {1 / wall:>11.2f}")
+    for name, t in per_call(load_scenario()).items():
+        print(f"{name:<28} {t * 1e6:7.1f} us per call (median, warm, point contact)")
 
 
 if __name__ == "__main__":

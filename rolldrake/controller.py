@@ -69,17 +69,23 @@ class RollingController(LeafSystem):
         self._qp, self._qp_solver = None, ClarabelSolver()
 
     # --- eq. 25-26 -------------------------------------------------------
-    def terms(self, x, geom, desired):
-        """What eq. 25 needs at state x: (J, W, F, (M_B, h_B)), see `eq26`.
-        M and h = C v - tau_g come from the plant."""
+    def _dynamics(self, x):
+        """M, C v and tau_g of the plant at state x."""
         plant, ctx = self._plant, self._ctx
         plant.SetPositionsAndVelocities(ctx, x)
-        M = plant.CalcMassMatrix(ctx)
-        h = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)
-        J, W, F, M_B, h_B = eq26(
-            M, h, self._fv, self._ov, geom.contact_W, geom.o1, geom.o2, geom.theta_dot, geom.pdot_B,
-            geom.pad_dir, geom.D_LB, geom.B, geom.zeta, geom.zeta_dot, self._R_f, self._fobj, desired, self._kp, self._kv,
+        return plant.CalcMassMatrix(ctx), plant.CalcBiasTerm(ctx), plant.CalcGravityGeneralizedForces(ctx)
+
+    def _eq26_args(self, x, geom, desired):
+        g = geom
+        return (
+            *self._dynamics(x), self._fv, self._ov, g.contact_W, g.o1, g.o2, g.theta_dot, g.pdot_B, g.pad_dir,
+            g.D_LB, g.B, g.zeta, g.zeta_dot, self._R_f, self._fobj, desired, self._kp, self._kv,
         )  # fmt: skip
+
+    def terms(self, x, geom, desired):
+        """What eq. 25 needs at state x: (J, W, F, (M_B, h_B)), see `eq26`;
+        M and h = C v - tau_g come from the plant."""
+        J, W, F, M_B, h_B = eq26(*self._eq26_args(x, geom, desired))
         return J, W, F, (M_B, h_B)
 
     def _internal_world(self, local, geom):
@@ -105,13 +111,12 @@ class RollingController(LeafSystem):
             discrete_state.get_mutable_vector(self._tau).SetFromVector(self.tau(context, local))
 
     def tau(self, context, f_int_local=None) -> np.ndarray:
-        """Eq. 25 for the current inputs, in actuator order."""
-        x = self.state_input.Eval(context)
+        """Eq. 25 for the current inputs, in actuator order (one compiled call)."""
         geom = self.geometry_input.Eval(context)
-        J, W, F, _ = self.terms(x, geom, self.desired_input.Eval(context))
         if f_int_local is None:
             f_int_local = context.get_discrete_state(self._f_int).value()
-        return eq25(J, W, F, internal_world(f_int_local, geom.u), self._act_of_fv, self._nu)
+        args = self._eq26_args(self.state_input.Eval(context), geom, self.desired_input.Eval(context))
+        return eq25_tau(*args, f_int_local, geom.u, self._act_of_fv, self._nu)
 
     # --- internal-force command --------------------------------------------
     def internal_force_qp(self, x, geom, desired):
@@ -151,9 +156,10 @@ class RollingController(LeafSystem):
 
 
 @njit(cache=True, error_model="numpy")
-def eq26(M, h, fv, ov, P, o1, o2, theta_dot, pdot_B, pad_dir, D_LB, B, zeta, zeta_dot, R_f, fobj, desired, kp, kv):
+def eq26(M, Cv, tau_g, fv, ov, P, o1, o2, theta_dot, pdot_B, pad_dir, D_LB, B, zeta, zeta_dot, R_f, fobj, desired, kp, kv):
     """J (n x 2 x 2 diagonal blocks of J_F, eq. 23), W = B^T D_LB^T and F of
-    eq. 26, with M_B and h_B (rows/columns ov of the plant's M and h).
+    eq. 26, with M_B and h_B (rows/columns ov of the plant's M and
+    h = C v - tau_g).
 
     J_j = [z x (P_j - o1_j), z x (P_j - o2_j)] at the contact point P_j of
     finger j (equal to the plant's CalcJacobianTranslationalVelocity,
@@ -167,6 +173,7 @@ def eq26(M, h, fv, ov, P, o1, o2, theta_dot, pdot_B, pad_dir, D_LB, B, zeta, zet
       hbar_B = B^T h_B + (D_LB B)^T J_F^-T (M_F J_F^-1 a + h_F)."""
     n, I_M, nB = P.shape[0], B.shape[1], ov.size
     nF = 2 * n
+    h = Cv - tau_g
     M_F, M_B, h_F, h_B = np.empty((nF, nF)), np.empty((nB, nB)), h[fv], h[ov]
     for a in range(nF):
         for b in range(nF):
@@ -271,3 +278,11 @@ def cone_rows(W, F, N, C, c, u, n_O, mu, mu_O, fmin, margin):
             lows[3 * s + sign_row] = -(ax * gx + ay * gy)
         lows[3 * s] += fmin
     return rows, lows
+
+
+@njit(cache=True, error_model="numpy")
+def eq25_tau(M, Cv, tau_g, fv, ov, P, o1, o2, theta_dot, pdot_B, pad_dir, D_LB, B, zeta, zeta_dot, R_f, fobj, desired, kp, kv, f_local, u, act_of_fv, nu):
+    """eq25(eq26(...)) with the internal force given by its contact-frame
+    components: the controller's per-step torque in one call."""
+    J, W, F, _, _ = eq26(M, Cv, tau_g, fv, ov, P, o1, o2, theta_dot, pdot_B, pad_dir, D_LB, B, zeta, zeta_dot, R_f, fobj, desired, kp, kv)
+    return eq25(J, W, F, internal_world(f_local, u), act_of_fv, nu)

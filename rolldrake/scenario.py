@@ -57,7 +57,7 @@ class Scenario:
     # 0: eq. 25 is evaluated at every plant step (no delay); > 0: sampled
     # every control_period s and held
     control_period: float = 0.004
-    log_period: float = 0.004
+    log_period: float = 0.008
     # a run fails (non-zero exit) when a contact carries no force, slips
     # faster than this, or a zeta error exceeds divergence_error
     slip_threshold: float = 0.01

@@ -120,3 +120,68 @@ def test_eq25_torque_realizes_F_and_keeps_the_internal_part(rig):
     fi = f_int.reshape(-1, 2)
     assert np.allclose((fi * -g.u).sum(1), local[0::2])
     assert np.allclose(fi[:, 0] * g.u[:, 1] - fi[:, 1] * g.u[:, 0], local[1::2])
+
+
+def test_controller_tau_is_eq25_of_its_inputs():
+    """The LeafSystem's one-call torque equals eq25(eq26(...)) on its inputs."""
+    from rolldrake.simulation import make_simulator
+
+    sc = load_scenario()
+    sc.duration = 0.05
+    ts = make_tracking_diagram(sc, None)
+    sim = make_simulator(ts, sc)
+    sim.AdvanceTo(0.05)
+    c = ts.controller
+    ctx = c.GetMyContextFromRoot(sim.get_context())
+    x, g, desired = c.state_input.Eval(ctx), c.geometry_input.Eval(ctx), c.desired_input.Eval(ctx)
+    local = ctx.get_discrete_state(c._f_int).value()
+    assert np.abs(local).max() > 1.0  # the QP's squeeze is in use
+    J, W, F, _ = c.terms(x, g, desired)
+    expected = eq25(J, W, F, internal_world(local, g.u), c._act_of_fv, c._nu)
+    assert np.allclose(c.tau(ctx), expected, rtol=1e-12, atol=1e-12)
+
+
+def test_contact_monitor_matches_plant_kinematics():
+    """Hydroelastic: the monitor's normal force and slip speed per contact equal
+    F_Ac . n and the tangential part of the relative velocity of the two bodies
+    at the patch centroid, computed here from the plant's poses and spatial
+    velocities (independent of the monitor's closed-form kinematics)."""
+    from rolldrake.simulation import make_simulator
+
+    sc = load_scenario(contact_model="hydroelastic")
+    sc.duration = 0.1
+    ts = make_tracking_diagram(sc, None)
+    sim = make_simulator(ts, sc)
+    sim.AdvanceTo(0.1)
+    root = sim.get_context()
+    plant, mon = ts.plant, ts.monitor
+    pctx = plant.GetMyContextFromRoot(root)
+    out = mon.contacts_output.Eval(mon.GetMyContextFromRoot(root))
+    k = len(mon.names)
+    results = plant.get_contact_results_output_port().Eval(pctx)
+    inspector = ts.scene_graph.model_inspector()
+    pads = {int(f.link2.index()): f.link2 for f in ts.hand.fingers}
+    fn, slip = np.zeros(k), np.zeros(k)
+    assert results.num_hydroelastic_contacts() == k
+    for c in range(results.num_hydroelastic_contacts()):
+        info = results.hydroelastic_contact_info(c)
+        s = info.contact_surface()
+        A, B = (plant.GetBodyFromFrameId(inspector.GetFrameId(g)) for g in (s.id_M(), s.id_N()))
+        slot = mon._slot[(int(A.index()), int(B.index()))]
+        p = s.centroid()
+        vel = []
+        for body in (A, B):
+            X = plant.EvalBodyPoseInWorld(pctx, body)
+            vel.append(plant.EvalBodySpatialVelocityInWorld(pctx, body).Shift(p - X.translation()).translational())
+        pad = pads.get(int(A.index()), pads.get(int(B.index())))
+        if pad is not None:
+            n = plant.EvalBodyPoseInWorld(pctx, pad).rotation().matrix()[:, 1]  # pad normal: link y axis
+        else:
+            n = plant.EvalBodyPoseInWorld(pctx, A).translation() - plant.EvalBodyPoseInWorld(pctx, B).translation()
+            n /= np.linalg.norm(n)
+        dv = vel[0] - vel[1]
+        fn[slot] = abs(info.F_Ac_W().translational() @ n)
+        slip[slot] = np.linalg.norm(dv - (dv @ n) * n)
+    assert np.all(fn > 1.0)
+    assert np.allclose(out[:k], fn, rtol=1e-9)
+    assert np.allclose(out[k:], slip, rtol=1e-6, atol=1e-12)

@@ -21,7 +21,7 @@ plant:
   contact_model: point
   discrete_contact_approximation: sap
 control_period: 0.004   # eq. 25 sampled at 250 Hz and held (0: every plant step)
-log_period: 0.004          # a multiple of control_period: loggers reuse its geometry
+log_period: 0.008      # a multiple of control_period: loggers reuse its geometry
 slip_threshold: 0.01
 divergence_error: 0.05
 settle_time: 0.02
