@@ -53,18 +53,23 @@ class RollingController(LeafSystem):
         # (normal, tangential) components of the internal force at each finger contact
         self._f_int = self.DeclareDiscreteState(2 * self._n)
         self._sampled = control_period > 0
+        self._control_period = control_period
+        # the QP runs every qp_every-th control step (its period is a multiple
+        # of control_period), or as an event of its own when eq. 25 is not sampled
+        self._qp_every = 0
         if self._sampled:
             # tau is computed every control_period and held (zero-order hold)
             self._tau = self.DeclareDiscreteState(plant.num_actuators())
-            self.DeclarePeriodicDiscreteUpdateEvent(control_period, 0.0, self._update_tau)
+            self.DeclarePeriodicDiscreteUpdateEvent(control_period, 0.0, self._step)
             self.tau_output = self.DeclareStateOutputPort("tau", self._tau)
+            self._qp_every = max(1, round(internal_force.period / control_period))
         else:
             self.tau_output = self.DeclareVectorOutputPort("tau", plant.num_actuators(), self._calc_tau)
+            if internal_force.mode == "qp":
+                self.DeclarePeriodicDiscreteUpdateEvent(internal_force.period, 0.0, self._step)
         self.internal_force_output = self.DeclareStateOutputPort("internal_force", self._f_int)
-        if internal_force.mode == "qp":
-            self.DeclarePeriodicDiscreteUpdateEvent(internal_force.period, 0.0, self._update_internal_force)
-        # one initialization event: the first squeeze, then the first tau that uses it
-        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        # initialization: the first squeeze, then the first tau that uses it
+        self.DeclareInitializationDiscreteUpdateEvent(self._step)
         self.qp_failures = 0
         self._qp, self._qp_solver = None, ClarabelSolver()
 
@@ -94,21 +99,27 @@ class RollingController(LeafSystem):
     def _calc_tau(self, context, output):
         output.SetFromVector(self.tau(context))
 
-    def _update_tau(self, context, discrete_state):
-        discrete_state.get_mutable_vector(self._tau).SetFromVector(self.tau(context))
-
-    def _initialize(self, context, discrete_state):
+    def _step(self, context, discrete_state):
+        """A control step: when the squeeze is due (always at initialization)
+        the QP picks it on this step's inputs, then the sampled torque uses it."""
+        geom = self.geometry_input.Eval(context)
+        args = self._eq26_args(self.state_input.Eval(context), geom, self.desired_input.Eval(context))
         local = context.get_discrete_state(self._f_int).value()
-        if self._force.mode == "qp":
-            x, geom = self.state_input.Eval(context), self.geometry_input.Eval(context)
-            new = self.internal_force_qp(x, geom, self.desired_input.Eval(context))
+        if self._force.mode == "qp" and self._qp_due(context):
+            new = self._qp_solve(args, geom)
             if new is None:
                 self.qp_failures += 1
             else:
                 local = new
                 discrete_state.get_mutable_vector(self._f_int).SetFromVector(local)
         if self._sampled:
-            discrete_state.get_mutable_vector(self._tau).SetFromVector(self.tau(context, local))
+            tau = eq25_tau(*args, local, geom.u, self._act_of_fv, self._nu)
+            discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)
+
+    def _qp_due(self, context) -> bool:
+        if self._qp_every <= 1:  # QP event of its own, or every control step
+            return True
+        return round(context.get_time() / self._control_period) % self._qp_every == 0
 
     def tau(self, context, f_int_local=None) -> np.ndarray:
         """Eq. 25 for the current inputs, in actuator order (one compiled call)."""
@@ -124,7 +135,10 @@ class RollingController(LeafSystem):
         between objects all have normal component >= min_normal and lie in
         the cone of friction friction_margin * mu. Returns local components
         (normal, tangential) per finger contact, or None if infeasible."""
-        J, W, F, (M_B, h_B) = self.terms(x, geom, desired)
+        return self._qp_solve(self._eq26_args(x, geom, desired), geom)
+
+    def _qp_solve(self, args, geom):
+        J, W, F, M_B, h_B = eq26(*args)
         N = np.linalg.svd(W)[2][W.shape[0] :].T  # orthonormal basis of Ker W (N_B)
         C, c = object_contact_map(geom.D_LB, geom.D_O, M_B, h_B)  # eq. 11, D_O_dot p_B_dot neglected
         f = self._force
@@ -145,14 +159,6 @@ class RollingController(LeafSystem):
         t_dir = np.column_stack([-n_dir[:, 1], n_dir[:, 0]])
         fi = f_int.reshape(-1, 2)
         return np.column_stack([(fi * n_dir).sum(1), (fi * t_dir).sum(1)]).ravel()
-
-    def _update_internal_force(self, context, discrete_state):
-        x = self.state_input.Eval(context)
-        local = self.internal_force_qp(x, self.geometry_input.Eval(context), self.desired_input.Eval(context))
-        if local is None:
-            self.qp_failures += 1
-            return
-        discrete_state.get_mutable_vector(self._f_int).SetFromVector(local)
 
 
 @njit(cache=True, error_model="numpy")

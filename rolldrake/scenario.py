@@ -120,3 +120,7 @@ def _validate(sc: Scenario, path: Path) -> None:
         fail("internal_force.friction_margin", "must be in (0, 1]")
     if not f.min_normal >= 0 or not f.period > 0:
         fail("internal_force", "min_normal must be >= 0 and period > 0")
+    if sc.control_period > 0:
+        k = f.period / sc.control_period
+        if abs(k - round(k)) > 1e-9 * k or round(k) < 1:
+            fail("internal_force.period", f"must be a multiple of control_period ({sc.control_period}), got {f.period}")

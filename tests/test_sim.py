@@ -186,6 +186,17 @@ def test_bad_scenario_one_line_error(tmp_path):
     assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1 and "gains" in out.stderr
 
 
+def test_qp_period_must_be_a_multiple_of_the_control_period(tmp_path):
+    from rolldrake.scenario import ScenarioError
+
+    p = tmp_path / "qp.yaml"
+    p.write_text("internal_force: {period: 0.021}\n")
+    with pytest.raises(ScenarioError, match=r"qp.yaml: internal_force.period: must be a multiple of control_period \(0.004\), got 0.021$"):
+        load_scenario(p)
+    p.write_text("internal_force: {period: 0.021}\ncontrol_period: 0.0\n")  # eq. 25 unsampled: the QP has its own event
+    assert load_scenario(p).internal_force.period == 0.021
+
+
 def test_hydroelastic_run_holds_the_grasp(tmp_path):
     sc = short(duration=0.15)
     sc.plant.contact_model = "hydroelastic"
@@ -293,3 +304,20 @@ def test_diagram_command_writes_dot_and_svg(tmp_path):
     svg = (tmp_path / "tracking.svg").read_text()
     assert dot == (ROOT / "diagrams" / "tracking.dot").read_text()
     assert "<svg" in svg and "eq25_controller" in svg and "zeta_estimator" in svg
+
+
+def test_sampled_controller_agrees_with_continuous_evaluation():
+    """The default 250 Hz zero-order hold of eq. 25 against eq. 25 evaluated
+    at every plant step (control_period 0), over the whole 1 s run: the hold's
+    delay shows in the transient (measured: at most 6 % of the initial error),
+    and at 1 s the two agree to 1e-5, far inside the run's 1 mm / 1 mrad."""
+    zetas = {}
+    for period in (0.004, 0.0):
+        sc = short(duration=1.0, control_period=period)
+        ts = make_tracking_diagram(sc, None)
+        sim = make_simulator(ts, sc)
+        sim.AdvanceTo(sc.duration)
+        zetas[period] = ts.estimator.zeta_of(ts.loggers["state"].FindLog(sim.get_context()).data())
+    diff = np.abs(zetas[0.004] - zetas[0.0])
+    assert np.all(diff.max(axis=1) < 0.1 * np.abs(sc.initial_error))
+    assert np.all(diff[:, -1] < 1e-5)
