@@ -22,7 +22,7 @@ from pydrake.systems.framework import LeafSystem
 from .forces import object_contact_map
 from .hand import HandModel
 from .scenario import InternalForce
-from .smallmat import matmul, matvec, solve, tmatmul, tmatvec
+from .smallmat import matmul, matvec, null_space, solve, tmatmul, tmatvec
 
 
 class RollingController(LeafSystem):
@@ -138,27 +138,20 @@ class RollingController(LeafSystem):
         return self._qp_solve(self._eq26_args(x, geom, desired), geom)
 
     def _qp_solve(self, args, geom):
-        J, W, F, M_B, h_B = eq26(*args)
-        N = np.linalg.svd(W)[2][W.shape[0] :].T  # orthonormal basis of Ker W (N_B)
-        C, c = object_contact_map(geom.D_LB, geom.D_O, M_B, h_B)  # eq. 11, D_O_dot p_B_dot neglected
         f = self._force
-        rows, lows = cone_rows(W, F, N, C, c, geom.u, geom.n_O, self._mu, self._mu_O, f.min_normal, f.friction_margin)
+        rows, lows, N = qp_constraints(*args, geom.D_O, geom.u, geom.n_O, self._mu, self._mu_O, f.min_normal, f.friction_margin)
         if self._qp is None:  # min |k|^2 s.t. rows k >= lows; built once, coefficients updated
             prog = MathematicalProgram()
             k = prog.NewContinuousVariables(N.shape[1], "k")
             binding = prog.AddLinearConstraint(rows, lows, np.full(len(lows), np.inf), k)
             prog.AddQuadraticCost(2.0 * np.eye(N.shape[1]), np.zeros(N.shape[1]), k, is_convex=True)
-            self._qp = (prog, binding)
-        prog, binding = self._qp
-        binding.evaluator().UpdateCoefficients(rows, lows, np.full(len(lows), np.inf))
+            self._qp = (prog, binding, np.full(len(lows), np.inf))
+        prog, binding, upper = self._qp
+        binding.evaluator().UpdateCoefficients(rows, lows, upper)
         result = self._qp_solver.Solve(prog)
         if not result.is_success():
             return None
-        f_int = N @ result.get_x_val()
-        n_dir = -geom.u
-        t_dir = np.column_stack([-n_dir[:, 1], n_dir[:, 0]])
-        fi = f_int.reshape(-1, 2)
-        return np.column_stack([(fi * n_dir).sum(1), (fi * t_dir).sum(1)]).ravel()
+        return contact_components(matvec(N, result.get_x_val()), geom.u)
 
 
 @njit(cache=True, error_model="numpy")
@@ -261,11 +254,27 @@ def eq25(J, W, F, f_int, act_of_fv, nu):
 
 
 @njit(cache=True, error_model="numpy")
-def cone_rows(W, F, N, C, c, u, n_O, mu, mu_O, fmin, margin):
-    """The internal-force QP's constraints rows k >= lows: with
-    f_CB = f_0 + N k, f_0 = W^+ F, every finger force (normal -u_j) and every
-    eq. 11 force between objects, f_CO = C f_CB + c (normal n_O), has normal
-    component >= fmin and lies in the cone of friction margin * mu."""
+def contact_components(f, u):
+    """(normal, tangential) components per finger contact of world forces f:
+    the inverse of internal_world."""
+    n = u.shape[0]
+    local = np.empty(2 * n)
+    for j in range(n):
+        local[2 * j] = -(f[2 * j] * u[j, 0] + f[2 * j + 1] * u[j, 1])
+        local[2 * j + 1] = f[2 * j] * u[j, 1] - f[2 * j + 1] * u[j, 0]
+    return local
+
+
+@njit(cache=True, error_model="numpy")
+def qp_constraints(M, Cv, tau_g, fv, ov, P, o1, o2, theta_dot, pdot_B, pad_dir, D_LB, B, zeta, zeta_dot, R_f, fobj, desired, kp, kv, D_O, u, n_O, mu, mu_O, fmin, margin):
+    """The internal-force QP's constraints rows k >= lows on f_CB = f_0 + N k,
+    f_0 = W^+ F (eq. 26), N an orthonormal basis of Ker W (N_B): every finger
+    force (normal -u_j) and every eq. 11 force between objects, f_CO = C f_CB + c
+    (D_O_dot p_B_dot neglected; normal n_O), has normal component >= fmin and
+    lies in the cone of friction margin * mu. Returns (rows, lows, N)."""
+    _, W, F, M_B, h_B = eq26(M, Cv, tau_g, fv, ov, P, o1, o2, theta_dot, pdot_B, pad_dir, D_LB, B, zeta, zeta_dot, R_f, fobj, desired, kp, kv)
+    N = null_space(W)
+    C, c = object_contact_map(D_LB, D_O, M_B, h_B, np.zeros(D_O.shape[0]))
     n, r, k = u.shape[0], n_O.shape[0], N.shape[1]
     f_0 = tmatvec(W, solve(matmul(W, W.T.copy()), F.reshape(-1, 1))[:, 0])
     rows, lows = np.empty((3 * (n + r), k)), np.empty(3 * (n + r))
@@ -279,11 +288,11 @@ def cone_rows(W, F, N, C, c, u, n_O, mu, mu_O, fmin, margin):
             nx, ny, m = n_O[t, 0], n_O[t, 1], margin * mu_O[t]
             Gx, Gy, gx, gy = CN[2 * t], CN[2 * t + 1], Cf[2 * t], Cf[2 * t + 1]
         tx, ty = -ny, nx
-        for sign_row, (ax, ay) in enumerate(((nx, ny), (m * nx - tx, m * ny - ty), (m * nx + tx, m * ny + ty))):
-            rows[3 * s + sign_row] = ax * Gx + ay * Gy
-            lows[3 * s + sign_row] = -(ax * gx + ay * gy)
+        for row, (ax, ay) in enumerate(((nx, ny), (m * nx - tx, m * ny - ty), (m * nx + tx, m * ny + ty))):
+            rows[3 * s + row] = ax * Gx + ay * Gy
+            lows[3 * s + row] = -(ax * gx + ay * gy)
         lows[3 * s] += fmin
-    return rows, lows
+    return rows, lows, N
 
 
 @njit(cache=True, error_model="numpy")

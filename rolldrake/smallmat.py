@@ -99,3 +99,32 @@ def solve(A, B):
                 s -= LU[c, k] * X[k, j]
             X[c, j] = s / d
     return X
+
+
+@njit(cache=True, error_model="numpy")
+def null_space(W):
+    """Orthonormal basis (columns) of Ker W for W of full row rank: modified
+    Gram-Schmidt with column pivoting on the projector I - W^T (W W^T)^-1 W."""
+    r, n = W.shape
+    P = -tmatmul(W, solve(matmul(W, W.T.copy()), W))
+    for i in range(n):
+        P[i, i] += 1.0
+    N = np.zeros((n, n - r))
+    for k in range(n - r):
+        best, jb = -1.0, 0
+        for j in range(n):
+            s = 0.0
+            for i in range(n):
+                s += P[i, j] * P[i, j]
+            if s > best:
+                best, jb = s, j
+        nrm = np.sqrt(best)
+        for i in range(n):
+            N[i, k] = P[i, jb] / nrm
+        for j in range(n):  # remove the new direction from every column
+            d = 0.0
+            for i in range(n):
+                d += N[i, k] * P[i, j]
+            for i in range(n):
+                P[i, j] -= d * N[i, k]
+    return N

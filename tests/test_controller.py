@@ -11,7 +11,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from rolldrake.controller import eq25, internal_world
 from rolldrake.scenario import load_scenario
 from rolldrake.simulation import initial_object_poses, initial_state, make_tracking_diagram
-from rolldrake.smallmat import matmul, matvec, solve, tmatmul, tmatvec
+from rolldrake.smallmat import matmul, matvec, null_space, solve, tmatmul, tmatvec
 
 
 def test_small_matrix_helpers_match_numpy():
@@ -26,6 +26,14 @@ def test_small_matrix_helpers_match_numpy():
         S = rng.normal(size=(n, n))
         S[0], S[-1] = S[-1].copy(), S[0] * 1e-3  # needs pivoting
         assert np.allclose(solve(S, C), np.linalg.solve(S, C), atol=1e-9)
+    for r, n in [(1, 2), (4, 8), (3, 12), (6, 6)]:
+        W = rng.normal(size=(r, n))
+        N = null_space(W)
+        assert N.shape == (n, n - r)
+        assert np.allclose(N.T @ N, np.eye(n - r), atol=1e-12)
+        assert np.allclose(W @ N, 0, atol=1e-12)
+        V = np.linalg.svd(W)[2][r:].T  # the same subspace as numpy's SVD basis
+        assert np.allclose(N @ N.T, V @ V.T, atol=1e-12)
     singular = np.zeros((3, 3))
     assert not np.all(np.isfinite(solve(singular, np.eye(3))))  # no exception: the run's checks report it
 
