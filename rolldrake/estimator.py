@@ -40,7 +40,7 @@ class GraspGeometry:
 
 
 @njit(cache=True, error_model="numpy")
-def planar_geometry(q, v, obj_q, obj_v, fq1, fq2, o1, yaw, l1, fobj, R, pi, pl, zeta_idx):
+def planar_geometry(q, v, obj_q, obj_v, fq1, fq2, fv, o1, yaw, l1, fobj, R, pi, pl, zeta_idx):
     """The planar grasp at state (q, v). Finger j's pad (link-2 x axis at angle
     psi_j) touches disc i = fobj[j] at P_j = c_i + R_i u_j, u_j = -(pad normal);
     discs i, l touch on their line of centres, n_O from l into i. D_LB and D_O
@@ -83,7 +83,8 @@ def planar_geometry(q, v, obj_q, obj_v, fq1, fq2, o1, yaw, l1, fobj, R, pi, pl, 
         S[2 * r + k, zeta_idx[k]] = 1.0
         rhs[2 * r + k, k] = 1.0
     B = solve(S, rhs)
-    return p_B, pdot_B, u, P, o2, pad_dir, pad_s, n_O, D_LB, S[: 2 * r].copy(), B
+    D_O = S[: 2 * r].copy()
+    return p_B, pdot_B, v[fv], u, P, o2, pad_dir, pad_s, n_O, D_LB, D_O, B, p_B[zeta_idx], pdot_B[zeta_idx]
 
 
 class ZetaEstimator(LeafSystem):
@@ -105,6 +106,7 @@ class ZetaEstimator(LeafSystem):
             self._obj_v,
             np.array([f.joint_q[0] for f in hand.fingers]),
             np.array([f.joint_q[1] for f in hand.fingers]),
+            self._fv,
             self._o1,
             np.array([f.yaw for f in hand.fingers], float),
             np.array([f.l1 for f in hand.fingers], float),
@@ -125,25 +127,10 @@ class ZetaEstimator(LeafSystem):
 
     def geometry(self, x: np.ndarray) -> GraspGeometry:
         """The geometry for plant state x (also usable outside a Diagram)."""
-        q, v = x[: self._nq], x[self._nq :]
-        p_B, pdot_B, u, P, o2, pad_dir, pad_s, n_O, D_LB, D_O, B = planar_geometry(q, v, *self._consts)
-        return GraspGeometry(
-            p_B=p_B,
-            pdot_B=pdot_B,
-            theta_dot=v[self._fv],
-            u=u,
-            contact_W=P,
-            o1=self._o1,
-            o2=o2,
-            pad_dir=pad_dir,
-            pad_s=pad_s,
-            n_O=n_O,
-            D_LB=D_LB,
-            D_O=D_O,
-            B=B,
-            zeta=p_B[self._zeta_idx],
-            zeta_dot=pdot_B[self._zeta_idx],
+        p_B, pdot_B, theta_dot, u, P, o2, pad_dir, pad_s, n_O, D_LB, D_O, B, zeta, zeta_dot = planar_geometry(
+            x[: self._nq], x[self._nq :], *self._consts
         )
+        return GraspGeometry(p_B, pdot_B, theta_dot, u, P, self._o1, o2, pad_dir, pad_s, n_O, D_LB, D_O, B, zeta, zeta_dot)
 
     def zeta_of(self, x: np.ndarray) -> np.ndarray:
         """zeta = E_B p_B (eq. 27) of plant state(s) x (states as columns);

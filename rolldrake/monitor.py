@@ -26,9 +26,8 @@ class ContactMonitor(LeafSystem):
         self._nq = plant.num_positions()
         pairs = [(f.link2.index(), hand.objects[fc.object].body.index()) for f, fc in zip(hand.fingers, grasp.finger_contacts)]
         pairs += [(hand.objects[oc.i].body.index(), hand.objects[oc.l].body.index()) for oc in grasp.object_contacts]
-        # (body A, body B) -> slot, keyed by BodyIndex (point contact) and by int (hydroelastic)
-        self._slot = {(a, b): k for k, (a, b) in enumerate(pairs)}
-        self._slot.update({(int(a), int(b)): k for k, (a, b) in enumerate(pairs)})
+        # (body A, body B) index pair -> slot
+        self._slot = {(int(a), int(b)): k for k, (a, b) in enumerate(pairs)}
         self._slot.update({(b, a): k for (a, b), k in list(self._slot.items())})
         # body index -> role (j: distal link of finger j, n + i: disc i), and geometry id -> body index
         n = len(hand.fingers)
@@ -63,7 +62,7 @@ class ContactMonitor(LeafSystem):
         fn, slip = np.zeros(self._k), np.full(self._k, -1.0)  # -1: no contact seen
         for c in range(results.num_point_pair_contacts()):
             info = results.point_pair_contact_info(c)
-            slot = self._slot.get((info.bodyA_index(), info.bodyB_index()))
+            slot = self._slot.get((int(info.bodyA_index()), int(info.bodyB_index())))
             if slot is not None:
                 fn[slot] += abs(info.contact_force().dot(info.point_pair().nhat_BA_W))
                 slip[slot] = max(slip[slot], info.slip_speed())
