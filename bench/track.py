@@ -1,12 +1,15 @@
 #!/usr/bin/env python
 """Benchmark of the tracking run (run by hand):  python bench/track.py [--repeat N]
 
-In one run, side by side:
+In one run, interleaved, for point and hydroelastic contact:
   * wall time of the 1 s tracking simulation (estimator + eq. 25 controller in
-    Python, loggers on, no Meshcat) for point and hydroelastic contact;
-  * the same plant in the same grasp held by Drake's built-in PD-controlled
-    joint actuators (no Python in the loop): the cost floor of the plant;
-  * the per-call cost of the controller and of the estimator (median).
+    Python with compiled kernels, loggers on, no Meshcat) at the default rates
+    and at 500 Hz eq. 25 / 250 Hz logging;
+  * the PD floor: the same plant in the same grasp replaying the default run's
+    logged joint trajectory and torques through Drake's built-in PD actuators
+    (no Python in the loop), the cost floor of the plant;
+then the warm per-call cost (median) of the controller, the estimator, the
+squeeze QP and the contact monitor.
 """
 
 from __future__ import annotations

@@ -19,7 +19,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.solvers import ClarabelSolver, MathematicalProgram
 from pydrake.systems.framework import LeafSystem
 
-from .forces import object_contact_map
+from .contact_map import object_contact_map
 from .hand import HandModel
 from .scenario import InternalForce
 from .smallmat import matmul, matvec, null_space, solve, tmatmul, tmatvec

@@ -7,7 +7,8 @@ import pytest
 import rolldrake
 from conftest import GRASPS, random_grasp
 from rolldrake.analysis import condition_3_problem
-from rolldrake.forces import condition_3, condition_3_direct, object_contact_force
+from rolldrake.contact_map import object_contact_force
+from rolldrake.forces import condition_3, condition_3_direct
 
 
 def load(name):

@@ -119,7 +119,7 @@ def test_controller_jacobian_equals_plant_jacobian():
 def test_internal_force_command_keeps_forces_in_cones():
     """At the perturbed start: f_CB = f_0 + N_B k_B from the QP has every finger
     force and the eq. 11 force between the discs inside the margin cones."""
-    from rolldrake.forces import object_contact_force
+    from rolldrake.contact_map import object_contact_force
 
     sc = short()
     ts = make_tracking_diagram(sc, None)
@@ -268,7 +268,7 @@ def test_simulated_object_contact_force_obeys_eq11():
     """Analysis vs Drake: the force between the discs that the plant computes
     equals eq. 11 evaluated with the finger forces the plant computes
     (gravity in h_B, mid-run while the right disc rises)."""
-    from rolldrake.forces import object_contact_force
+    from rolldrake.contact_map import object_contact_force
 
     sc = short()
     ts = make_tracking_diagram(sc, None)
