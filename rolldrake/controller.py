@@ -110,8 +110,9 @@ class RollingController(LeafSystem):
             if new is None:
                 self.qp_failures += 1
             else:
+                discrete_state.get_mutable_vector(self._f_int).SetFromVector(new)
+                new.flags.writeable = False  # as the state's own value(): one compiled signature
                 local = new
-                discrete_state.get_mutable_vector(self._f_int).SetFromVector(local)
         if self._sampled:
             tau = eq25_tau(*args, local, geom.u, self._act_of_fv, self._nu)
             discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 from pydrake.common.value import AbstractValue
-from pydrake.multibody.plant import ContactResults
+from pydrake.multibody.plant import ContactModel, ContactResults
 from pydrake.systems.framework import LeafSystem
 
 from .hand import HandModel
@@ -56,6 +56,9 @@ class ContactMonitor(LeafSystem):
         self.contact_results_input = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
         self.state_input = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
         self.contacts_output = self.DeclareVectorOutputPort("contacts", 2 * self._k, self._calc)
+        if plant.get_contact_model() != ContactModel.kPoint:  # compile (or load) the kernel now, not in the loop
+            z, none = np.zeros(self._nq + plant.num_velocities()), np.empty(0, np.int64)
+            patch_forces_and_slip(z[: self._nq], z[self._nq :], none, none.reshape(0, 2), np.empty((0, 4)), np.zeros(self._k), np.zeros(self._k), *self._consts)
 
     def _calc(self, context, output):
         results = self.contact_results_input.Eval(context)
