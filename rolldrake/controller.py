@@ -7,8 +7,14 @@ internal-force command f_int = N_B k_B chosen by a QP (MathematicalProgram).
     hbar_B = B^T h_B + B^T D_LB^T J_F^-T (M_F d/dt(J_F^-1 D_LB) p_B_dot + h_F)
 
 (eq. 26 prints K_V delta_zeta; the damping acts on delta_zeta_dot). M_F,
-h_F (Coriolis minus gravity), M_B, h_B and J_F come from the plant.
+h_F (Coriolis minus gravity), M_B and h_B come from the plant; J_F is the
+planar chain's Jacobian in closed form (equal to the plant's, tested);
 d/dt(J_F^-1 D_LB) p_B_dot = J_F^-1 (D_LB_dot p_B_dot - J_F_dot theta_dot).
+
+The arithmetic is in numba-compiled functions (`eq26`, `eq25`, `eq25_tau`,
+`qp_constraints`); the LeafSystem gathers their inputs. Each control step
+(every control_period, held) first updates the squeeze when it is due (every
+internal_force.period), then computes the torque with it.
 """
 
 from __future__ import annotations
@@ -92,9 +98,6 @@ class RollingController(LeafSystem):
         M and h = C v - tau_g come from the plant."""
         J, W, F, M_B, h_B = eq26(*self._eq26_args(x, geom, desired))
         return J, W, F, (M_B, h_B)
-
-    def _internal_world(self, local, geom):
-        return internal_world(local, geom.u)
 
     def _calc_tau(self, context, output):
         output.SetFromVector(self.tau(context))

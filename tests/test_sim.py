@@ -120,6 +120,7 @@ def test_internal_force_command_keeps_forces_in_cones():
     """At the perturbed start: f_CB = f_0 + N_B k_B from the QP has every finger
     force and the eq. 11 force between the discs inside the margin cones."""
     from rolldrake.contact_map import object_contact_force
+    from rolldrake.controller import internal_world
 
     sc = short()
     ts = make_tracking_diagram(sc, None)
@@ -132,7 +133,7 @@ def test_internal_force_command_keeps_forces_in_cones():
     J, W, F, (M_B, h_B) = c.terms(x, geom, desired)
     f_0 = W.T @ np.linalg.solve(W @ W.T, F)
     assert np.allclose(W @ f_0, F)  # f_0 produces the commanded zeta force
-    f_int = c._internal_world(local, geom)
+    f_int = internal_world(local, geom.u)
     assert np.allclose(W @ f_int, 0, atol=1e-8)  # internal: produces no zeta force
     f = f_0 + f_int
     mu, fmin, marg = 0.5, sc.internal_force.min_normal, sc.internal_force.friction_margin
