@@ -113,12 +113,12 @@ class RollingController(LeafSystem):
             if new is None:
                 self.qp_failures += 1
             else:
-                discrete_state.get_mutable_vector(self._f_int).SetFromVector(new)
+                discrete_state.set_value(self._f_int, new)
                 new.flags.writeable = False  # as the state's own value(): one compiled signature
                 local = new
         if self._sampled:
             tau = eq25_tau(*args, local, geom.u, self._act_of_fv, self._nu)
-            discrete_state.get_mutable_vector(self._tau).SetFromVector(tau)
+            discrete_state.set_value(self._tau, tau)
 
     def _qp_due(self, context) -> bool:
         if self._qp_every <= 1:  # QP event of its own, or every control step
