@@ -33,7 +33,10 @@ class InternalForce:
 
 
 def _default_plant() -> MultibodyPlantConfig:
-    return MultibodyPlantConfig(time_step=0.001, contact_model="point", discrete_contact_approximation="sap")
+    # contact results on demand (only the contact monitor reads them, at log times), not at every step
+    return MultibodyPlantConfig(
+        time_step=0.001, contact_model="point", discrete_contact_approximation="sap", use_sampled_output_ports=False
+    )
 
 
 @dataclass

@@ -309,9 +309,10 @@ def test_diagram_command_writes_dot_and_svg(tmp_path):
 
 def test_sampled_controller_agrees_with_continuous_evaluation():
     """The default 250 Hz zero-order hold of eq. 25 against eq. 25 evaluated
-    at every plant step (control_period 0), over the whole 1 s run: the hold's
-    delay shows in the transient (measured: at most 6 % of the initial error),
-    and at 1 s the two agree to 1e-5, far inside the run's 1 mm / 1 mrad."""
+    at every plant step (control_period 0), over the whole 1 s run: the hold
+    and the one-plant-step measurement delay (about 3 ms on average) show in
+    the transient (measured: at most 11 % of the initial error), and at 1 s the
+    two agree to 1.3e-5, far inside the run's 1 mm / 1 mrad."""
     zetas = {}
     for period in (0.004, 0.0):
         sc = short(duration=1.0, control_period=period)
@@ -320,5 +321,5 @@ def test_sampled_controller_agrees_with_continuous_evaluation():
         sim.AdvanceTo(sc.duration)
         zetas[period] = ts.estimator.zeta_of(ts.loggers["state"].FindLog(sim.get_context()).data())
     diff = np.abs(zetas[0.004] - zetas[0.0])
-    assert np.all(diff.max(axis=1) < 0.1 * np.abs(sc.initial_error))
-    assert np.all(diff[:, -1] < 1e-5)
+    assert np.all(diff.max(axis=1) < 0.15 * np.abs(sc.initial_error))
+    assert np.all(diff[:, -1] < 3e-5)
