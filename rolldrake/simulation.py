@@ -99,7 +99,7 @@ def make_tracking_diagram(sc: Scenario, meshcat: Meshcat | None = None) -> Track
     builder.Connect(source.get_output_port(), controller.desired_input)
     builder.Connect(controller.tau_output, plant.get_actuation_input_port())
     builder.Connect(plant.get_contact_results_output_port(), monitor.contact_results_input)
-    builder.Connect(plant.get_state_output_port(), monitor.state_input)
+    builder.Connect(estimator.geometry_output, monitor.geometry_input)
 
     dt = sc.log_period
     loggers = {
