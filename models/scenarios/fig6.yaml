@@ -1,15 +1,15 @@
 # The Section VIII-B / Fig. 6 tracking run: two discs held by the four-finger
-# hand of Fig. 3(c); x_B1, y_B1, phi_B1 held, y_B2 rising 0.01 m over 1 s (the amount of the Section IX experiment),
-# from an initial error. Gains and masses as in the paper.
+# hand of Fig. 3(c); x_B1, y_B1, phi_B1 held while y_B2 rises 0.01 m over 1 s
+# (the amount of the Section IX experiment), from an initial error. Gains and
+# masses as in the paper. Any field left out takes Scenario()'s default.
 grasp: package://rolldrake/grasps/fig3c.yaml
 hand: package://rolldrake/hand_fig3c.sdf
-object_model: package://rolldrake/disc.sdf
-initial_error: [0.004, -0.004, 0.04, 0.004]   # x_B1 [m], y_B1 [m], phi_B1 [rad], y_B2 [m]
-rise: 0.01
-rise_time: 1.0
+moves:
+  - {zeta: right.y, delta: 0.01, start: 0.0, end: 1.0}
+initial_error: {left.x: 0.004, left.y: -0.004, left.phi: 0.04, right.y: 0.004}   # m, m, rad, m
 duration: 1.0
-kp: [1000, 1000, 1000, 1000]
-kv: [20, 20, 20, 20]
+kp: 1000
+kv: 20
 internal_force:
   mode: qp
   min_normal: 4.0

@@ -1,4 +1,4 @@
-"""The `rolldrake` command: analyze grasps, track trajectories, draw diagrams."""
+"""`rolldrake analyze`: the Table I row and Conditions 1-3 of grasp files."""
 
 from __future__ import annotations
 
@@ -6,9 +6,8 @@ import argparse
 import json
 import sys
 
-from .grasp import GraspError
-
-EXIT_BAD_INPUT = 2
+from ..analysis.grasp import GraspError
+from . import EXIT_BAD_INPUT
 
 TABLE_COLUMNS = (
     ("size D_B", lambda d: "x".join(map(str, d["size_D_B"]))),
@@ -39,8 +38,7 @@ def format_table(rows: list[dict], label=lambda d: d["file"]) -> str:
 
 
 def cmd_analyze(args) -> int:
-    from .analysis import analyze
-    from .grasp import load_grasp
+    from ..analysis import analyze, load_grasp
 
     status, rows = 0, []
     for path in args.files:
@@ -62,19 +60,8 @@ def cmd_analyze(args) -> int:
     return status
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="rolldrake", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
+def register(sub) -> None:
     p = sub.add_parser("analyze", help="dimensions and Conditions 1-3 of grasp files")
     p.add_argument("files", nargs="+", metavar="FILE")
     p.add_argument("--json", action="store_true", help="one JSON object per line per file")
     p.set_defaults(func=cmd_analyze)
-    from . import sim_cli
-
-    sim_cli.register(sub)
-    args = parser.parse_args(argv)
-    return args.func(args)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -4,12 +4,12 @@ normal force and the slip speed, from Drake's contact results."""
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import ContactModel, ContactResults
 from pydrake.systems.framework import LeafSystem
 
-from .hand import HandModel
+from .hand import Hand
+from .kernels import patch_forces_and_slip
 
 
 class ContactMonitor(LeafSystem):
@@ -20,17 +20,17 @@ class ContactMonitor(LeafSystem):
     normal, line of centres between objects) and the tangential relative
     velocity of the two bodies at the patch centroid."""
 
-    def __init__(self, plant, scene_graph, hand: HandModel, grasp):
+    def __init__(self, plant, scene_graph, hand: Hand, grasp):
         super().__init__()
         inspector = scene_graph.model_inspector()
-        pairs = [(f.link2.index(), hand.objects[fc.object].body.index()) for f, fc in zip(hand.fingers, grasp.finger_contacts)]
+        pairs = [(f.distal.index(), hand.objects[fc.object].body.index()) for f, fc in zip(hand.fingers, grasp.finger_contacts)]
         pairs += [(hand.objects[oc.i].body.index(), hand.objects[oc.l].body.index()) for oc in grasp.object_contacts]
         # (body A, body B) index pair -> slot
         self._slot = {(int(a), int(b)): k for k, (a, b) in enumerate(pairs)}
         self._slot.update({(b, a): k for (a, b), k in list(self._slot.items())})
         # body index -> role (j: distal link of finger j, n + i: disc i), and geometry id -> body index
         n = len(hand.fingers)
-        self._role = {int(f.link2.index()): j for j, f in enumerate(hand.fingers)}
+        self._role = {int(f.distal.index()): j for j, f in enumerate(hand.fingers)}
         self._role.update({int(d.body.index()): n + i for i, d in enumerate(hand.objects)})
         self._body_of = {
             g: int(plant.GetBodyFromFrameId(inspector.GetFrameId(g)).index())
@@ -44,10 +44,11 @@ class ContactMonitor(LeafSystem):
         self.geometry_input = self.DeclareAbstractInputPort("geometry", AbstractValue.Make(None))
         self.contacts_output = self.DeclareVectorOutputPort("contacts", 2 * self._k, self._calc)
         if plant.get_contact_model() != ContactModel.kPoint:  # compile (or load) the kernel now, not in the loop
-            z2, r = np.zeros((n, 2)), len(grasp.object_contacts)
+            z2, r, nF = np.zeros((n, 2)), len(grasp.object_contacts), int(hand.start[-1])
             none = np.empty(0, np.int64)
-            patch_forces_and_slip(none, none.reshape(0, 2), np.empty((0, 4)), np.zeros(self._k), np.zeros(self._k),
-                                  np.zeros(3 * grasp.m), np.zeros(3 * grasp.m), np.zeros(2 * n), z2, z2, z2, np.zeros((r, 2)))  # fmt: skip
+            patch_forces_and_slip(none, none.reshape(0, 2), np.empty((0, 4)), np.zeros(self._k), np.zeros(self._k), np.zeros(3 * grasp.m),
+                                  np.zeros(3 * grasp.m), np.zeros(nF), z2, np.zeros((nF, 2)), hand.start, np.zeros((r, 2)))  # fmt: skip
+        self._start = hand.start
 
     def _calc(self, context, output):
         results = self.contact_results_input.Eval(context)
@@ -69,43 +70,6 @@ class ContactMonitor(LeafSystem):
                 bodies[c] = self._role.get(bA, -1), self._role.get(bB, -1)
                 pf[c, :2], pf[c, 2:] = surface.centroid()[:2], info.F_Ac_W().translational()[:2]
             g = self.geometry_input.Eval(context)
-            patch_forces_and_slip(slots, bodies, pf, fn, slip, g.p_B, g.pdot_B, g.theta_dot, g.u, g.o1, g.o2, g.n_O)
+            patch_forces_and_slip(slots, bodies, pf, fn, slip, g.p_B, g.pdot_B, g.theta_dot, g.u, g.o, self._start, g.n_O)
         slip[slip < 0] = np.nan
         output.SetFromVector(np.r_[fn, slip])
-
-
-@njit(cache=True, error_model="numpy")
-def patch_forces_and_slip(slots, bodies, pf, fn, slip, p_B, pdot_B, theta_dot, u, o1, o2, n_O):
-    """Hydroelastic patches: add the normal force of each patch to fn[slot] and
-    raise slip[slot] to the tangential relative speed of the two bodies at the
-    patch centroid pf[:, :2] (force pf[:, 2:]). A body b < n is finger b's
-    distal link, b >= n disc b - n; the rest is the estimator's GraspGeometry.
-    The normal is the pad normal -u for a finger contact, n_O for two discs."""
-    n = u.shape[0]
-    for c in range(slots.size):
-        s = slots[c]
-        if s < 0:
-            continue
-        if s < n:
-            nx, ny = -u[s, 0], -u[s, 1]
-        else:
-            nx, ny = n_O[s - n, 0], n_O[s - n, 1]
-        fn[s] += abs(pf[c, 2] * nx + pf[c, 3] * ny)
-        px, py = pf[c, 0], pf[c, 1]
-        rel = np.zeros(2)
-        for side in range(2):
-            b, sign = bodies[c, side], 1.0 - 2.0 * side
-            if b >= n:  # disc: v + w x (p - c)
-                k = 3 * (b - n)
-                vx = pdot_B[k] - pdot_B[k + 2] * (py - p_B[k + 1])
-                vy = pdot_B[k + 1] + pdot_B[k + 2] * (px - p_B[k])
-            else:  # distal link: w1 x (o2 - o1) + w2 x (p - o2)
-                w1 = theta_dot[2 * b]
-                w2 = w1 + theta_dot[2 * b + 1]
-                vx = -w1 * (o2[b, 1] - o1[b, 1]) - w2 * (py - o2[b, 1])
-                vy = w1 * (o2[b, 0] - o1[b, 0]) + w2 * (px - o2[b, 0])
-            rel[0] += sign * vx
-            rel[1] += sign * vy
-        dn = rel[0] * nx + rel[1] * ny
-        tx, ty = rel[0] - dn * nx, rel[1] - dn * ny
-        slip[s] = max(slip[s], np.sqrt(tx * tx + ty * ty))

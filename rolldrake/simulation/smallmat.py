@@ -101,12 +101,34 @@ def solve(A, B):
     return X
 
 
+#: Relative damping of W W^T in `row_solve`: far below round-off effects on a
+#: full-rank W, and it keeps W^+ finite when W loses rank (a grasp whose
+#: Condition 1 fails, simulated with --force).
+PINV_DAMPING = 1e-12
+
+
+@njit(cache=True, error_model="numpy")
+def row_solve(W, B):
+    """(W W^T + eps I)^-1 B with eps = PINV_DAMPING * trace(W W^T) / rows:
+    W^T row_solve(W, b) is the pseudo-inverse W^+ b for W of full row rank,
+    and its damped (finite) limit when W is rank deficient."""
+    G = matmul(W, W.T.copy())
+    r = G.shape[0]
+    tr = 0.0
+    for i in range(r):
+        tr += G[i, i]
+    eps = PINV_DAMPING * tr / max(r, 1)
+    for i in range(r):
+        G[i, i] += eps
+    return solve(G, B)
+
+
 @njit(cache=True, error_model="numpy")
 def null_space(W):
     """Orthonormal basis (columns) of Ker W for W of full row rank: modified
     Gram-Schmidt with column pivoting on the projector I - W^T (W W^T)^-1 W."""
     r, n = W.shape
-    P = -tmatmul(W, solve(matmul(W, W.T.copy()), W))
+    P = -tmatmul(W, row_solve(W, W))
     for i in range(n):
         P[i, i] += 1.0
     N = np.zeros((n, n - r))
