@@ -20,8 +20,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
 import rolldrake  # noqa: E402
-from rolldrake import lp  # noqa: E402
-from rolldrake.grasp import grasp_from_dict  # noqa: E402
+from rolldrake.analysis import lp  # noqa: E402
+from rolldrake.analysis.grasp import grasp_from_dict  # noqa: E402
 from conftest import chain_grasp_dict  # noqa: E402
 
 

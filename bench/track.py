@@ -27,7 +27,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from rolldrake.grasp import load_grasp
+from rolldrake.analysis.grasp import load_grasp
 from rolldrake.hand import add_hand_and_objects, describe_hand, resolve
 from rolldrake.scenario import load_scenario
 from rolldrake.simulation import make_simulator, make_tracking_diagram

@@ -4,7 +4,7 @@
 from pathlib import Path
 
 import rolldrake
-from rolldrake.cli import format_table
+from rolldrake.cli.analyze import format_table
 
 GRASPS = Path(__file__).resolve().parents[1] / "models" / "grasps"
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rolldrake.grasp import grasp_from_dict
+from rolldrake.analysis.grasp import grasp_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 GRASPS = ROOT / "models" / "grasps"

@@ -6,9 +6,9 @@ import pytest
 
 import rolldrake
 from conftest import GRASPS, random_grasp
-from rolldrake.analysis import condition_3_problem
-from rolldrake.contact_map import object_contact_force
-from rolldrake.forces import condition_3, condition_3_direct
+from rolldrake.analysis.report import condition_3_problem
+from rolldrake.simulation.contact_map import object_contact_force
+from rolldrake.analysis.forces import condition_3, condition_3_direct
 
 
 def load(name):

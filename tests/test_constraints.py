@@ -4,7 +4,7 @@ import numpy as np
 
 import rolldrake
 from conftest import GRASPS
-from rolldrake.constraints import constraint_matrices, contact_block, skew
+from rolldrake.analysis.constraints import constraint_matrices, contact_block, skew
 
 
 def test_planar_block_is_section_viii_a():

@@ -1,17 +1,21 @@
-"""The compiled kernels of the control loop against dense numpy forms built
-from the plant: eq. 26 (M_bar_B, h_bar_B with a finite-difference time
-derivative), eq. 25, and the small-matrix helpers."""
+"""Properties of the eq. 25 controller and the contact monitor that hold
+whatever the kernels compute: eq. 25 realizes F with the internal part kept,
+the self-motion of a redundant finger moves no contact point, the LeafSystem's
+torque is eq. 25 of its inputs, the monitor agrees with the plant's kinematics;
+and the small-matrix helpers against numpy."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from pydrake.multibody.tree import JacobianWrtVariable
 
-from rolldrake.controller import eq25, internal_world
-from rolldrake.scenario import load_scenario
-from rolldrake.simulation import initial_object_poses, initial_state, make_tracking_diagram
-from rolldrake.smallmat import matmul, matvec, null_space, solve, tmatmul, tmatvec
+from conftest import GRASPS
+from rolldrake.simulation.generated_hand import GeneratedHand
+from rolldrake.simulation.kernels import eq25, internal_world
+from rolldrake.simulation.reference import Reference
+from rolldrake.simulation.scenario import Scenario, load_scenario
+from rolldrake.simulation.smallmat import matmul, matvec, null_space, row_solve, solve, tmatmul, tmatvec
+from rolldrake.simulation.tracking import initial_plant_state, make_simulator, make_tracking_diagram
 
 
 def test_small_matrix_helpers_match_numpy():
@@ -34,93 +38,36 @@ def test_small_matrix_helpers_match_numpy():
         assert np.allclose(W @ N, 0, atol=1e-12)
         V = np.linalg.svd(W)[2][r:].T  # the same subspace as numpy's SVD basis
         assert np.allclose(N @ N.T, V @ V.T, atol=1e-12)
+        b = rng.normal(size=(r, 1))
+        assert np.allclose(W.T @ row_solve(W, b), np.linalg.pinv(W) @ b, atol=1e-9)
+    # rank deficient: the damped pseudo-inverse stays finite and near numpy's
+    W = rng.normal(size=(3, 6))
+    W[2] = W[0] + W[1]
+    b = rng.normal(size=(3, 1))
+    assert np.allclose(W.T @ row_solve(W, b), np.linalg.pinv(W) @ b, atol=1e-3)
     singular = np.zeros((3, 3))
     assert not np.all(np.isfinite(solve(singular, np.eye(3))))  # no exception: the run's checks report it
 
 
 @pytest.fixture(scope="module")
-def rig():
+def fig6():
     sc = load_scenario()
     ts = make_tracking_diagram(sc, None)
-    x = initial_state(ts.plant, ts.hand, ts.grasp, initial_object_poses(ts, sc))
-    return ts, x
+    return sc, ts, initial_plant_state(ts, sc)
 
 
-def dense_J_F(ts, x, geom):
-    """Block-diagonal J_F (eq. 23) from the plant's Jacobians at the contact points."""
-    plant = ts.plant
-    ctx = plant.CreateDefaultContext()
-    plant.SetPositionsAndVelocities(ctx, x)
-    n = len(ts.hand.fingers)
-    J = np.zeros((2 * n, 2 * n))
-    for j, f in enumerate(ts.hand.fingers):
-        p = np.array([[geom.pad_s[j]], [0.0], [0.0]])
-        Jv = plant.CalcJacobianTranslationalVelocity(
-            ctx, JacobianWrtVariable.kV, f.link2.body_frame(), p, plant.world_frame(), plant.world_frame()
-        )
-        J[2 * j : 2 * j + 2, 2 * j : 2 * j + 2] = Jv[:2, list(f.joint_v)]
-    return J, ctx
-
-
-def test_eq26_matches_dense_form_with_finite_difference_derivative(rig):
-    """M_bar_B and h_bar_B of eq. 26 from the plant's M, C v - tau_g and J_F,
-    with d/dt(J_F^-1 D_LB) p_B_dot by central differences along q_dot; finger
-    rates consistent with eq. 23, theta_dot = J_F^-1 D_LB p_B_dot."""
-    ts, x = rig
-    plant, est, c = ts.plant, ts.estimator, ts.controller
-    nq = plant.num_positions()
-    fv, ov = c._fv, c._ov
-    rng = np.random.default_rng(7)
-
-    def G(q):
-        xx = np.r_[q, np.zeros(nq)]
-        g = est.geometry(xx)
-        return np.linalg.solve(dense_J_F(ts, xx, g)[0], g.D_LB)
-
-    q = x[:nq].copy()
-    v = np.zeros(nq)
-    v[ov] = rng.normal(scale=0.3, size=ov.size)
-    v[fv] = G(q) @ v[ov]
-    xs = np.r_[q, v]
-    g = est.geometry(xs)
-    J_F, ctx = dense_J_F(ts, xs, g)
-    M = plant.CalcMassMatrix(ctx)
-    h = plant.CalcBiasTerm(ctx) - plant.CalcGravityGeneralizedForces(ctx)
-    M_F, M_B, h_F, h_B = M[np.ix_(fv, fv)], M[np.ix_(ov, ov)], h[fv], h[ov]
-    eps = 1e-6
-    dG_p = (G(q + eps * v) - G(q - eps * v)) @ v[ov] / (2 * eps)
-    B, D = g.B, g.D_LB
-    Ji = np.linalg.inv(J_F)
-    Mbar = B.T @ (M_B + D.T @ Ji.T @ M_F @ Ji @ D) @ B
-    hbar = B.T @ h_B + B.T @ D.T @ Ji.T @ (M_F @ dG_p + h_F)
-    I_M = B.shape[1]
-    held = np.r_[g.zeta, g.zeta_dot]  # zero error: F = M_bar zeta_dd_d + h_bar
-    _, W, F0, _ = c.terms(xs, g, np.r_[held, np.zeros(I_M)])
-    assert np.allclose(F0, hbar, rtol=1e-6, atol=1e-6 * np.abs(hbar).max())
-    assert np.allclose(W, (D @ B).T, atol=1e-12)
-    for k in range(I_M):
-        _, _, Fk, _ = c.terms(xs, g, np.r_[held, np.eye(I_M)[k]])
-        assert np.allclose(Fk - F0, Mbar[:, k], rtol=1e-9, atol=1e-9)
-    # the gains act on the errors: F = M_bar (-K_V e_dot - K_P e) + h_bar
-    e, e_dot = rng.normal(size=I_M) * 1e-3, rng.normal(size=I_M) * 1e-2
-    _, _, Fe, _ = c.terms(xs, g, np.r_[g.zeta - e, g.zeta_dot - e_dot, np.zeros(I_M)])
-    assert np.allclose(Fe, Mbar @ (-c._kv * e_dot - c._kp * e) + hbar, rtol=1e-6, atol=1e-6)
-
-
-def test_eq25_torque_realizes_F_and_keeps_the_internal_part(rig):
+def test_eq25_torque_realizes_F_and_keeps_the_internal_part(fig6):
     """tau = J_F^T f with W f = F and f - f_int in range(W^T) (the least-squares
-    W^+ F plus the projection of f_int onto Ker W)."""
-    ts, x = rig
+    W^+ F plus the projection of f_int onto Ker W), J_F from the plant."""
+    sc, ts, x = fig6
     c, g = ts.controller, ts.estimator.geometry(x)
     rng = np.random.default_rng(2)
-    J, W, F, _ = c.terms(x, g, np.r_[g.zeta + 1e-3, np.zeros(8)])
+    Jc, JbarT, W, F, _ = c.terms(x, g, np.r_[g.zeta + 1e-3, np.zeros(8)])
     local = rng.normal(size=8)
     f_int = internal_world(local, g.u)
-    u = eq25(J, W, F, f_int, c._act_of_fv, c._nu)
-    J_F, _ = dense_J_F(ts, x, g)
-    tau_f = np.empty(8)
-    tau_f[:] = u[c._act_of_fv]
-    f = np.linalg.solve(J_F.T, tau_f)
+    tau = eq25(Jc, JbarT, W, F, f_int, np.zeros(8), ts.hand.start, c._act_of_fv, c._nu)
+    J_F = Reference(ts.plant, ts.hand, ts.grasp, ts.zeta).J_F(x)
+    f = np.linalg.solve(J_F.T, tau[c._act_of_fv])
     assert np.allclose(W @ f, F, atol=1e-9)
     N = np.linalg.svd(W)[2][W.shape[0] :].T
     assert np.allclose(N.T @ (f - f_int), 0, atol=1e-9)
@@ -130,34 +77,52 @@ def test_eq25_torque_realizes_F_and_keeps_the_internal_part(rig):
     assert np.allclose(fi[:, 0] * g.u[:, 1] - fi[:, 1] * g.u[:, 0], local[1::2])
 
 
-def test_controller_tau_is_eq25_of_its_inputs():
-    """The LeafSystem's one-call torque equals eq25(eq26(...)) on its inputs."""
-    from rolldrake.simulation import make_simulator
-
-    sc = load_scenario()
-    sc.duration = 0.05
+def test_self_motion_torque_moves_no_contact_point():
+    """Three-joint fingers: the self-motion part (I - J_F^T Jbar^T) tau_0 of
+    eq. 25 gives no contact-point acceleration, J_F M_F^-1 (...) = 0, with J_F
+    and M_F from the plant; and it is not zero (the posture is held)."""
+    sc = Scenario(grasp=str(GRASPS / "disc3.yaml"), generated_hand=GeneratedHand(joints=3))
     ts = make_tracking_diagram(sc, None)
+    x = initial_plant_state(ts, sc)
+    c, g = ts.controller, ts.estimator.geometry(x)
+    Jc, JbarT, W, F, _ = c.terms(x, g, np.r_[g.zeta, np.zeros(6)])
+    tau0 = np.random.default_rng(4).normal(size=9)
+    tau = eq25(Jc, JbarT, W, np.zeros(3), np.zeros(6), tau0, ts.hand.start, c._act_of_fv, c._nu)[c._act_of_fv]
+    ref = Reference(ts.plant, ts.hand, ts.grasp, ts.zeta)
+    t = ref.eq26(x, np.zeros(9), c._kp, c._kv)
+    assert np.abs(tau).max() > 0.1 * np.abs(tau0).max()
+    unprojected = np.abs(t["J_F"] @ np.linalg.solve(t["M_F"], tau0)).max()
+    assert np.abs(t["J_F"] @ np.linalg.solve(t["M_F"], tau)).max() < 1e-9 * unprojected
+
+
+def test_controller_tau_is_eq25_of_its_inputs(fig6):
+    """The LeafSystem's one-call torque equals the reference's eq. 25 on its
+    inputs and state, with the squeeze the QP put in the Context."""
+    sc, ts, _ = fig6
     sim = make_simulator(ts, sc)
     sim.AdvanceTo(0.05)
     c = ts.controller
     ctx = c.GetMyContextFromRoot(sim.get_context())
     x, g, desired = c.state_input.Eval(ctx), c.geometry_input.Eval(ctx), c.desired_input.Eval(ctx)
-    local = ctx.get_discrete_state(c._f_int).value()
+    local = ctx.get_discrete_state(c._f_int).value()  # (normal, tangential) per contact
+    theta_0 = ctx.get_discrete_state(c._theta_0).value()
     assert np.abs(local).max() > 1.0  # the QP's squeeze is in use
-    J, W, F, _ = c.terms(x, g, desired)
-    expected = eq25(J, W, F, internal_world(local, g.u), c._act_of_fv, c._nu)
-    assert np.allclose(c.tau(ctx), expected, rtol=1e-12, atol=1e-12)
+    ref = Reference(ts.plant, ts.hand, ts.grasp, ts.zeta)
+    want = ref.tau(x, desired, c._kp, c._kv, internal_world(local, g.u), theta_0, c._kp_self, c._kv_self)
+    assert np.allclose(c.tau(ctx), want, rtol=1e-6, atol=1e-6 * np.abs(want).max())
 
 
-def test_contact_monitor_matches_plant_kinematics():
+@pytest.mark.parametrize("joints", [2, 3])
+def test_contact_monitor_matches_plant_kinematics(joints):
     """Hydroelastic: the monitor's normal force and slip speed per contact equal
     F_Ac . n and the tangential part of the relative velocity of the two bodies
     at the patch centroid, computed here from the plant's poses and spatial
     velocities (independent of the monitor's closed-form kinematics)."""
-    from rolldrake.simulation import make_simulator
-
-    sc = load_scenario(contact_model="hydroelastic")
-    sc.duration = 0.1
+    if joints == 2:
+        sc = load_scenario(contact_model="hydroelastic")
+    else:
+        sc = Scenario(grasp=str(GRASPS / "fig3c.yaml"), generated_hand=GeneratedHand(joints=3), moves=load_scenario().moves)
+        sc.plant.contact_model = "hydroelastic"
     ts = make_tracking_diagram(sc, None)
     sim = make_simulator(ts, sc)
     sim.AdvanceTo(0.1)
@@ -168,13 +133,13 @@ def test_contact_monitor_matches_plant_kinematics():
     k = len(mon.names)
     results = plant.get_contact_results_output_port().Eval(pctx)
     inspector = ts.scene_graph.model_inspector()
-    pads = {int(f.link2.index()): f.link2 for f in ts.hand.fingers}
+    pads = {int(f.distal.index()): f.distal for f in ts.hand.fingers}
     fn, slip = np.zeros(k), np.zeros(k)
     assert results.num_hydroelastic_contacts() == k
     for c in range(results.num_hydroelastic_contacts()):
         info = results.hydroelastic_contact_info(c)
         s = info.contact_surface()
-        A, B = (plant.GetBodyFromFrameId(inspector.GetFrameId(g)) for g in (s.id_M(), s.id_N()))
+        A, B = (plant.GetBodyFromFrameId(inspector.GetFrameId(gid)) for gid in (s.id_M(), s.id_N()))
         slot = mon._slot[(int(A.index()), int(B.index()))]
         p = s.centroid()
         vel = []
@@ -183,7 +148,7 @@ def test_contact_monitor_matches_plant_kinematics():
             vel.append(plant.EvalBodySpatialVelocityInWorld(pctx, body).Shift(p - X.translation()).translational())
         pad = pads.get(int(A.index()), pads.get(int(B.index())))
         if pad is not None:
-            n = plant.EvalBodyPoseInWorld(pctx, pad).rotation().matrix()[:, 1]  # pad normal: link y axis
+            n = plant.EvalBodyPoseInWorld(pctx, pad).rotation().matrix()[:, 1]  # pad normal: distal y axis
         else:
             n = plant.EvalBodyPoseInWorld(pctx, A).translation() - plant.EvalBodyPoseInWorld(pctx, B).translation()
             n /= np.linalg.norm(n)

@@ -5,10 +5,10 @@ import pytest
 
 import rolldrake
 from conftest import random_grasp
-from rolldrake.constraints import constraint_matrices
-from rolldrake.grasp import Grasp
-from rolldrake.motion import eq6, motion, selection_matrix
-from rolldrake.rank import null_space, numerical_rank
+from rolldrake.analysis.constraints import constraint_matrices
+from rolldrake.analysis.grasp import Grasp
+from rolldrake.analysis.motion import eq6, motion, selection_matrix
+from rolldrake.analysis.rank import null_space, numerical_rank
 
 CASES = [(dim, m, seed) for dim in (2, 3) for m in (1, 2, 3, 5) for seed in range(4)]
 
@@ -65,7 +65,7 @@ def test_theorem_1_independent_of_zeta(dim, m, seed):
 
 
 def test_rejects_dependent_zeta(rng):
-    from rolldrake.grasp import GraspError
+    from rolldrake.analysis.grasp import GraspError
 
     g = rolldrake.load_grasp(__import__("conftest").GRASPS / "fig3c.yaml")
     # x_B2 = x_B1 under the rolling contact: (x_B1, y_B1, phi_B1, x_B2) is not admissible
@@ -77,7 +77,7 @@ def test_rejects_dependent_zeta(rng):
 
 
 def test_batched_ranks_equal_one_by_one(rng):
-    from rolldrake.rank import numerical_ranks
+    from rolldrake.analysis.rank import numerical_ranks
 
     mats = [rng.normal(size=(4, 7)), rng.normal(size=(6, 3)) @ rng.normal(size=(3, 5)), np.zeros((2, 2)) + 1.0]
     for batched, M in zip(numerical_ranks(*mats), mats):

@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 
 import rolldrake
-from conftest import ROOT
-from rolldrake.hand import resolve
-from rolldrake.scenario import load_scenario
-from rolldrake.simulation import initial_object_poses, initial_state, make_simulator, make_tracking_diagram, simulate_tracking
+from conftest import GRASPS, ROOT
+from rolldrake.paths import resolve
+from rolldrake.simulation.initial import initial_state
+from rolldrake.simulation.scenario import load_scenario
+from rolldrake.simulation.tracking import initial_plant_state, make_simulator, make_tracking_diagram, simulate_tracking, write_outputs
 
 
 def short(**kw):
@@ -26,11 +27,19 @@ def short(**kw):
     return sc
 
 
+def run_and_write(sc, out, meshcat=None):
+    ts = make_tracking_diagram(sc, meshcat)
+    result = simulate_tracking(ts, sc, progress=False)
+    write_outputs(ts, sc, result, out, meshcat)
+    return result
+
+
 @pytest.fixture(scope="module")
 def point_run(tmp_path_factory):
+    from pydrake.geometry import Meshcat
+
     out = tmp_path_factory.mktemp("point")
-    result = simulate_tracking(short(), out, progress=False)
-    return out, result
+    return out, run_and_write(short(), out, Meshcat())
 
 
 def test_tracking_converges_with_point_contact(point_run):
@@ -39,11 +48,12 @@ def test_tracking_converges_with_point_contact(point_run):
     log = np.load(out / "log.npz")
     err = np.abs(log["zeta"] - log["zeta_d"])
     sc = load_scenario()
+    e0 = np.abs([sc.initial_error[z] for z in log["zeta_names"]])
     # starts at the scenario's initial error, ends far below it
-    assert np.allclose(err[0], np.abs(sc.initial_error), rtol=0.05, atol=2e-4)
-    assert np.all(err[-1] < 0.05 * np.abs(sc.initial_error))
+    assert np.allclose(err[0], e0, rtol=0.05, atol=2e-4)
+    assert np.all(err[-1] < 0.05 * e0)
     # K_P = 1000, K_V = 20: |error| decays like exp(-10 t); at 0.4 s about 2 %
-    assert np.all(err[log["t"] > 0.3].max(axis=0) < 0.1 * np.abs(sc.initial_error))
+    assert np.all(err[log["t"] > 0.3].max(axis=0) < 0.1 * e0)
     summary = json.loads((out / "summary.json").read_text())
     for key in ("final_error", "max_slip_speed", "min_normal_force", "contact_lost", "contact_model", "realtime_factor"):
         assert key in summary
@@ -67,10 +77,8 @@ def test_objects_roll_on_each_other(point_run):
     tangential, normal, point_speed = 0.0, 0.0, 0.0
     for k in range(10, len(log["t"]), 10):
         x = np.concatenate([np.zeros(nq), log["v"][k]])
-        for d in ts.hand.objects:
-            x[d.q : d.q + 3] = log["p_B"][k, ts.hand.objects.index(d)]
-        for f, qf in zip(ts.hand.fingers, log["q"][k].reshape(-1, 2)):
-            x[list(f.joint_q)] = qf
+        x[ts.hand.object_q] = log["p_B"][k].ravel()
+        x[ts.hand.finger_q] = log["q"][k]
         g = ts.estimator.geometry(x)
         n = g.n_O[0]
         mismatch = g.D_O @ g.pdot_B
@@ -86,7 +94,7 @@ def test_estimator_matches_analysis_at_nominal_pose():
     sc = short()
     ts = make_tracking_diagram(sc, None)
     report = rolldrake.analyze(rolldrake.load_grasp(resolve(sc.grasp)))
-    x = initial_state(ts.plant, ts.hand, ts.grasp, {"left": (-0.1, 0, 0), "right": (0.1, 0, 0)})
+    x = initial_state(ts.plant, ts.hand, ts.grasp, np.array([-0.1, 0, 0, 0.1, 0, 0]))
     g = ts.estimator.geometry(x)
     assert np.allclose(g.D_LB, report.matrices.D_LB, atol=1e-9)
     assert np.allclose(g.D_O, report.matrices.D_O, atol=1e-9)
@@ -94,43 +102,21 @@ def test_estimator_matches_analysis_at_nominal_pose():
     assert np.allclose(g.pad_s, 0.05, atol=1e-9)  # the hand was built with contact mid-pad
 
 
-def test_controller_jacobian_equals_plant_jacobian():
-    from pydrake.multibody.tree import JacobianWrtVariable
-
-    sc = short()
-    ts = make_tracking_diagram(sc, None)
-    rng = np.random.default_rng(3)
-    x = initial_state(ts.plant, ts.hand, ts.grasp, initial_object_poses(ts, sc))
-    x[ts.plant.num_positions() :] = rng.normal(scale=0.5, size=ts.plant.num_velocities())
-    geom = ts.estimator.geometry(x)
-    J, *_ = ts.controller.terms(x, geom, np.zeros(12))
-    plant = ts.plant
-    ctx = plant.CreateDefaultContext()
-    plant.SetPositionsAndVelocities(ctx, x)
-    W = plant.world_frame()
-    for j, f in enumerate(ts.hand.fingers):
-        p = np.array([[geom.pad_s[j]], [0.0], [0.0]])
-        Jv = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, f.link2.body_frame(), p, W, W)
-        assert np.allclose(J[j], Jv[:2, list(f.joint_v)], atol=1e-12)
-        X = plant.EvalBodyPoseInWorld(ctx, f.link2)
-        assert np.allclose(X.multiply(p[:, 0])[:2], geom.contact_W[j], atol=1e-12)
-
-
 def test_internal_force_command_keeps_forces_in_cones():
     """At the perturbed start: f_CB = f_0 + N_B k_B from the QP has every finger
     force and the eq. 11 force between the discs inside the margin cones."""
-    from rolldrake.contact_map import object_contact_force
-    from rolldrake.controller import internal_world
+    from rolldrake.simulation.contact_map import object_contact_force
+    from rolldrake.simulation.kernels import internal_world
 
     sc = short()
     ts = make_tracking_diagram(sc, None)
-    x = initial_state(ts.plant, ts.hand, ts.grasp, initial_object_poses(ts, sc))
+    x = initial_plant_state(ts, sc)
     geom = ts.estimator.geometry(x)
     desired = np.r_[ts.zeta_nominal, np.zeros(8)]
     c = ts.controller
     local = c.internal_force_qp(x, geom, desired)
     assert local is not None
-    J, W, F, (M_B, h_B) = c.terms(x, geom, desired)
+    _, _, W, F, (M_B, h_B) = c.terms(x, geom, desired)
     f_0 = W.T @ np.linalg.solve(W @ W.T, F)
     assert np.allclose(W @ f_0, F)  # f_0 produces the commanded zeta force
     f_int = internal_world(local, geom.u)
@@ -156,7 +142,7 @@ def test_no_internal_force_fails_and_keeps_logs(tmp_path):
     sc = short(duration=0.3)
     sc.internal_force.mode = "none"
     out = subprocess.run(
-        [sys.executable, "-m", "rolldrake.cli", "track", "--scenario", str(_write(tmp_path, sc)), "--out", str(tmp_path / "o")],
+        [sys.executable, "-m", "rolldrake", "track", "--scenario", str(_write(tmp_path, sc)), "--out", str(tmp_path / "o")],
         capture_output=True,
         text=True,
         cwd=ROOT,
@@ -178,17 +164,18 @@ def _write(tmp_path, sc):
 
 def test_bad_scenario_one_line_error(tmp_path):
     p = tmp_path / "bad.yaml"
-    p.write_text("kp: [1000, 1000]\n")
-    out = subprocess.run([sys.executable, "-m", "rolldrake.cli", "track", "--scenario", str(p)], capture_output=True, text=True, cwd=ROOT)
+    p.write_text("kp: -5\n")
+    out = subprocess.run([sys.executable, "-m", "rolldrake", "track", "--scenario", str(p)], capture_output=True, text=True, cwd=ROOT)
     assert out.returncode == 2
-    assert out.stderr.strip().splitlines() == [f"error: {p}: kp: expected 4 components (one per zeta), got 2"]
-    p.write_text("gains: 3\n")
-    out = subprocess.run([sys.executable, "-m", "rolldrake.cli", "track", "--scenario", str(p)], capture_output=True, text=True, cwd=ROOT)
-    assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1 and "gains" in out.stderr
+    assert out.stderr.strip().splitlines() == [f"error: {p}: kp: gains must be finite and non-negative, got -5.0"]
+    for text, field in (("gain: 3\n", "gain"), ("gains: 3\n", "gains: expected a mapping"), ("moves: {a: 1}\n", "moves")):
+        p.write_text(text)
+        out = subprocess.run([sys.executable, "-m", "rolldrake", "track", "--scenario", str(p)], capture_output=True, text=True, cwd=ROOT)
+        assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1 and field in out.stderr, out.stderr
 
 
 def test_qp_period_must_be_a_multiple_of_the_control_period(tmp_path):
-    from rolldrake.scenario import ScenarioError
+    from rolldrake.simulation.scenario import ScenarioError
 
     p = tmp_path / "qp.yaml"
     p.write_text("internal_force: {period: 0.021}\n")
@@ -201,7 +188,7 @@ def test_qp_period_must_be_a_multiple_of_the_control_period(tmp_path):
 def test_hydroelastic_run_holds_the_grasp(tmp_path):
     sc = short(duration=0.15)
     sc.plant.contact_model = "hydroelastic"
-    result = simulate_tracking(sc, tmp_path, progress=False)
+    result = run_and_write(sc, tmp_path)
     assert result.failure is None
     s = result.summary
     assert s["contact_model"] == "hydroelastic" and s["min_normal_force"] > 0.5
@@ -236,7 +223,7 @@ def test_replay_html_renders_the_scene(point_run, tmp_path):
 
 
 def test_committed_diagram_matches_code():
-    from rolldrake.sim_cli import diagram_dot
+    from rolldrake.cli.track import diagram_dot
 
     committed = (ROOT / "diagrams" / "tracking.dot").read_text()
     assert diagram_dot(load_scenario()) == committed, "run `rolldrake diagram` and commit diagrams/"
@@ -245,9 +232,14 @@ def test_committed_diagram_matches_code():
 @pytest.mark.parametrize(
     "text,message",
     [
-        ("hand: package://rolldrake/nope.sdf\n", "hand/object_model: "),
-        ("grasp: package://rolldrake/grasps/fig9.yaml\n", "grasp: the tracking run needs a planar grasp of two discs"),
-        ("grasp: package://rolldrake/grasps/fig3a.yaml\n", "does not satisfy Condition 3"),
+        ("hand: package://rolldrake/nope.sdf\n", "hand: "),
+        ("grasp: package://rolldrake/grasps/fig3a.yaml\n", "Condition 3 fails (zeta-ddot = +left.x"),
+        ("grasp: package://rolldrake/grasps/fig3b.yaml\n", "Condition 1 fails"),
+        ("grasp: package://rolldrake/grasps/fig3d.yaml\n", "Condition 2 fails"),
+        ("grasp: package://rolldrake/grasps/sphere3.yaml\n", "the simulation is planar"),
+        ("grasp: package://rolldrake/grasps/chain3.yaml\nhand: package://rolldrake/hand_fig3c.sdf\n", "hand: package://rolldrake/hand_fig3c.sdf: finger f5: no model instance named 'f5'"),
+        ("initial_error: {left.q: 0.1}\n", "initial_error.left.q: unknown zeta component 'left.q' (valid: left.x, left.y, left.phi, right.y)"),
+        ("moves: [{zeta: right.y, delta: 0.01, start: 0.5, end: 0.2}]\n", "moves[0]: needs 0 <= start < end"),
         ("plant:\n  time_step: 0.0\n", "plant.time_step: the tracking run needs a discrete plant"),
     ],
 )
@@ -255,7 +247,7 @@ def test_bad_scenario_models_one_line_error(tmp_path, text, message):
     p = tmp_path / "bad.yaml"
     p.write_text(text)
     out = subprocess.run(
-        [sys.executable, "-m", "rolldrake.cli", "track", "--scenario", str(p), "--out", str(tmp_path / "o")],
+        [sys.executable, "-m", "rolldrake", "track", "--scenario", str(p), "--out", str(tmp_path / "o")],
         capture_output=True,
         text=True,
         cwd=ROOT,
@@ -269,7 +261,7 @@ def test_simulated_object_contact_force_obeys_eq11():
     """Analysis vs Drake: the force between the discs that the plant computes
     equals eq. 11 evaluated with the finger forces the plant computes
     (gravity in h_B, mid-run while the right disc rises)."""
-    from rolldrake.contact_map import object_contact_force
+    from rolldrake.simulation.contact_map import object_contact_force
 
     sc = short()
     ts = make_tracking_diagram(sc, None)
@@ -279,7 +271,7 @@ def test_simulated_object_contact_force_obeys_eq11():
     results = ts.plant.get_contact_results_output_port().Eval(ctx)
     geom = ts.estimator.geometry(ts.plant.GetPositionsAndVelocities(ctx))
     discs = [d.body.index() for d in ts.hand.objects]
-    pads = {f.link2.index(): j for j, f in enumerate(ts.hand.fingers)}
+    pads = {f.distal.index(): j for j, f in enumerate(ts.hand.fingers)}
     f_CB, f_CO = np.zeros(8), None
     for c in range(results.num_point_pair_contacts()):
         info = results.point_pair_contact_info(c)
@@ -289,7 +281,7 @@ def test_simulated_object_contact_force_obeys_eq11():
             f_CB[2 * j : 2 * j + 2] = f if b in discs else -f
         else:  # force that the right disc (l) applies to the left disc (i)
             f_CO = f if b == discs[0] else -f
-    M_B = np.diag([1.0, 1.0, 0.005] * 2)
+    M_B = np.diag([1.0, 1.0, 0.005] * 2)  # discs of 1 kg, radius 0.1 m (the grasp file)
     h_B = np.array([0.0, 9.81, 0.0] * 2)
     predicted = object_contact_force(geom.D_LB, geom.D_O, M_B, f_CB, h_B)
     assert f_CO is not None and np.linalg.norm(f_CO) > 5.0
@@ -298,7 +290,7 @@ def test_simulated_object_contact_force_obeys_eq11():
 
 def test_diagram_command_writes_dot_and_svg(tmp_path):
     out = subprocess.run(
-        [sys.executable, "-m", "rolldrake.cli", "diagram", "--out", str(tmp_path)], capture_output=True, text=True, cwd=ROOT
+        [sys.executable, "-m", "rolldrake", "diagram", "--out", str(tmp_path)], capture_output=True, text=True, cwd=ROOT
     )
     assert out.returncode == 0, out.stderr
     dot = (tmp_path / "tracking.dot").read_text()
@@ -321,5 +313,20 @@ def test_sampled_controller_agrees_with_continuous_evaluation():
         sim.AdvanceTo(sc.duration)
         zetas[period] = ts.estimator.zeta_of(ts.loggers["state"].FindLog(sim.get_context()).data())
     diff = np.abs(zetas[0.004] - zetas[0.0])
-    assert np.all(diff.max(axis=1) < 0.15 * np.abs(sc.initial_error))
+    e0 = np.abs([sc.initial_error[z] for z in ts.zeta])
+    assert np.all(diff.max(axis=1) < 0.15 * e0)
     assert np.all(diff[:, -1] < 3e-5)
+
+
+def test_hand_file_must_give_the_grasps_friction(tmp_path):
+    """The plant is checked against the grasp file: the Fig. 3(c) hand's pads
+    (mu 0.5) on discs of the grasp's friction 0.8 give 0.615, not 0.8."""
+    g = tmp_path / "g.yaml"
+    g.write_text((GRASPS / "fig3c.yaml").read_text().replace("friction: 0.5", "friction: 0.8"))
+    p = tmp_path / "s.yaml"
+    p.write_text(f"grasp: {g}\nhand: package://rolldrake/hand_fig3c.sdf\n")
+    out = subprocess.run([sys.executable, "-m", "rolldrake", "track", "--scenario", str(p), "--out", str(tmp_path / "o")], capture_output=True, text=True, cwd=ROOT)
+    lines = [ln for ln in out.stderr.strip().splitlines() if not ln.startswith("INFO:drake")]
+    assert out.returncode == 2 and lines == [
+        f"error: {p}: hand: finger f1: its pad (friction 0.5) on objects of friction 0.8 gives 0.6154, the grasp {g} says 0.8"
+    ], out.stderr

@@ -36,7 +36,7 @@ def test_sphere_pinched_by_two_soft_fingers():
     # rows fix, so rank D_B = 6 and I_I = 8 - 6 = 2 (squeeze along x and
     # opposite moments about the normal). Friction plus torsion then produce
     # every acceleration from a squeeze: Condition 3 holds.
-    from rolldrake.grasp import grasp_from_dict
+    from rolldrake.analysis.grasp import grasp_from_dict
 
     data = {
         "dimension": 3,

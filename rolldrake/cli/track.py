@@ -39,7 +39,8 @@ def scenario_from_args(args):
     from ..simulation.scenario import Move, Scenario, ScenarioError, load_scenario, validate
 
     if args.grasp and not args.scenario:
-        sc = Scenario(grasp=args.grasp, source="<command line>")
+        sc = Scenario(grasp=args.grasp)
+        sc.source = "<command line>"
         if args.contact:
             sc.plant.contact_model = args.contact
     else:

@@ -94,8 +94,9 @@ def eq26(M, Cv, tau_g, fv, ov, start, P, o, O, theta_dot, pdot_B, pad_dir, D_LB,
       Mbar_B = B^T M_B B + sum_j (D_LB B)_j^T Lambda_j (D_LB B)_j
       hbar_B = B^T h_B + sum_j (D_LB B)_j^T (Lambda_j a_j + Jbar_j^T h_Fj)
     with a_j = D_LB_dot p_B_dot - J_F_dot theta_dot as total time derivatives
-    (the contact point moves along the pad at s_dot):
-      a_j = w_s (R omega_i - s_dot) e^perp + sum_{k<s} w_k^2 (o_k+1 - o_k) + w_s^2 (P - o_s),
+    (J_F is taken at the contact point, which moves relative to the link at
+    Delta: s_dot along the pad):
+      a_j = w_s R omega_i e^perp + sum_{k<s} w_k^2 (o_k+1 - o_k) + w_s^2 (P - o_s) - w_s z x Delta,
     w_k the absolute rate of link k. h = C v - tau_g from the plant.
     Returns (Jc, JbarT, W, F, M_B, h_B); Jc and JbarT hold J_j and Jbar_j^T
     side by side (2 x total joints), W = B^T D_LB^T."""
@@ -139,16 +140,17 @@ def eq26(M, Cv, tau_g, fv, ov, start, P, o, O, theta_dot, pdot_B, pad_dir, D_LB,
         i = fobj[j]
         ex, ey = pad_dir[j, 0], pad_dir[j, 1]
         px, py = -ey, ex  # e(psi)^perp, the pad normal
+        # velocity of the contact point relative to the distal link: the disc's
+        # point P = c + R u moves at c_dot + R w e (u_dot = w e), the link's
+        # material point there at v_O + w z x (P - O): along the pad this is
+        # s_dot, across it the rate of penetration (zero under eq. 23)
         vOx, vOy = vx - w * (O[j, 1] - o[ks, 1]), vy + w * (O[j, 0] - o[ks, 0])
-        s_dot = (
-            (pdot_B[3 * i] - vOx) * ex
-            + (pdot_B[3 * i + 1] - vOy) * ey
-            + R_f[j] * w
-            + w * ((P[j, 0] - O[j, 0]) * px + (P[j, 1] - O[j, 1]) * py)
-        )
-        kk = w * (R_f[j] * pdot_B[3 * i + 2] - s_dot)
-        ax += kk * px + w * w * (P[j, 0] - o[ks, 0])
-        ay += kk * py + w * w * (P[j, 1] - o[ks, 1])
+        rx, ry = P[j, 0] - O[j, 0], P[j, 1] - O[j, 1]
+        dx = pdot_B[3 * i] + R_f[j] * w * ex - vOx + w * ry
+        dy = pdot_B[3 * i + 1] + R_f[j] * w * ey - vOy - w * rx
+        # a_j = omega_i R w e^perp + sum_k<s w_k^2 d_k + w^2 (P - o_s) - w z x Delta
+        ax += w * R_f[j] * pdot_B[3 * i + 2] * px + w * dy + w * w * (P[j, 0] - o[ks, 0])
+        ay += w * R_f[j] * pdot_B[3 * i + 2] * py - w * dx + w * w * (P[j, 1] - o[ks, 1])
         # y_j = Lambda_j a_j + Jbar_j^T h_Fj
         y0 = Lam[0, 0] * ax + Lam[0, 1] * ay
         y1 = Lam[1, 0] * ax + Lam[1, 1] * ay
@@ -170,15 +172,19 @@ def eq26(M, Cv, tau_g, fv, ov, start, P, o, O, theta_dot, pdot_B, pad_dir, D_LB,
 
 
 @njit(cache=True, error_model="numpy")
-def self_motion_torque(M, q, fq, fv, start, theta_0, theta_dot, kp, kv):
-    """tau_0 = M_j (-kp (theta_j - theta_0j) - kv theta_dot_j) per finger: a
-    joint-space PD towards the run's starting posture, in units of joint
-    acceleration. Only its part in the null space of J_j^T acts (eq25)."""
+def self_motion_torque(M, Cv, tau_g, q, fq, fv, start, theta_0, theta_dot, kp, kv):
+    """tau_0 = M_j (-kp (theta_j - theta_0j) - kv theta_dot_j) + h_Fj per finger:
+    a joint-space PD towards the run's starting posture, in units of joint
+    acceleration, with the finger's own h = C v - tau_g. Only its part in the
+    null space of J_j^T acts (eq25), where it makes the self-motion a PD
+    (without h gravity would make it sag)."""
     nF = fv.size
     a = np.empty(nF)
     for k in range(nF):
         a[k] = -kp * (q[fq[k]] - theta_0[k]) - kv * theta_dot[k]
-    tau0 = np.zeros(nF)
+    tau0 = np.empty(nF)
+    for k in range(nF):
+        tau0[k] = Cv[fv[k]] - tau_g[fv[k]]
     for j in range(start.size - 1):
         for r in range(start[j], start[j + 1]):
             for c in range(start[j], start[j + 1]):
@@ -241,7 +247,7 @@ def eq25_tau(M, Cv, tau_g, q, fq, fv, ov, start, P, o, O, theta_dot, pdot_B, pad
     """eq25(eq26(...)) with the internal force given by its contact-frame
     components and the self-motion torque: the controller's step in one call."""
     Jc, JbarT, W, F, _, _ = eq26(M, Cv, tau_g, fv, ov, start, P, o, O, theta_dot, pdot_B, pad_dir, D_LB, B, zeta, zeta_dot, R_f, fobj, desired, kp, kv)
-    tau0 = self_motion_torque(M, q, fq, fv, start, theta_0, theta_dot, kp_self, kv_self)
+    tau0 = self_motion_torque(M, Cv, tau_g, q, fq, fv, start, theta_0, theta_dot, kp_self, kv_self)
     return eq25(Jc, JbarT, W, F, internal_world(f_local, u), tau0, start, act_of_fv, nu)
 
 

@@ -6,6 +6,7 @@ is the Fig. 6 run; `Scenario()`'s defaults are a plain start for any grasp
 
 import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 from pathlib import Path
 
 from pydrake.common.yaml import yaml_load_typed
@@ -58,11 +59,13 @@ class InternalForce:
 @dataclass
 class SelfMotion:
     """Redundant fingers (more joints than the two contact constraints): a PD
-    towards the starting posture, kp [1/s^2], kv [1/s], acting only in the null
-    space of J_F^T (eq. 25, docs/assumptions.md)."""
+    towards the starting posture, kp [1/s^2], kv [1/s] (critically damped,
+    100 rad/s), acting only in the null space of J_F^T (eq. 25,
+    docs/assumptions.md: with light links much lower gains let the pads roll
+    away under load)."""
 
-    kp: float = 100.0
-    kv: float = 20.0
+    kp: float = 10000.0
+    kv: float = 200.0
 
 
 def _default_plant() -> MultibodyPlantConfig:
@@ -104,7 +107,7 @@ class Scenario:
     # presses the pads in); losses and slip are judged after it
     settle_time: float = 0.02
     # not a YAML field: names the file in later errors
-    source: str = "<scenario>"
+    source: ClassVar[str] = "<scenario>"
 
 
 def load_scenario(path: str | Path | None = None, contact_model: str | None = None) -> Scenario:
@@ -113,16 +116,45 @@ def load_scenario(path: str | Path | None = None, contact_model: str | None = No
     path = Path(path) if path is not None else DEFAULT_SCENARIO
     if not path.is_file():
         raise ScenarioError(f"{path}: cannot read file")
+    _precheck(path)
     try:
         sc = yaml_load_typed(schema=Scenario, filename=str(path), defaults=Scenario())
-    except RuntimeError as e:
-        msg = " ".join(str(e).split())
+    except Exception as e:  # pydrake's yaml raises several kinds; each becomes one line
+        msg = " ".join(str(e).split()) or type(e).__name__
         raise ScenarioError(f"{path}: {msg}") from None
     sc.source = str(path)
     if contact_model is not None:
         sc.plant.contact_model = contact_model
     validate(sc)
     return sc
+
+
+def _precheck(path: Path) -> None:
+    """The file is a YAML mapping whose structured fields have the right kind
+    (pydrake's loader gives unhelpful errors, or none, otherwise)."""
+    import dataclasses
+
+    import yaml
+
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark else "YAML"
+        raise ScenarioError(f"{path}: {where}: cannot read the scenario ({getattr(e, 'problem', None) or type(e).__name__})") from None
+    if data is None:
+        return
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{path}: (top level): expected a mapping of scenario fields, got {type(data).__name__}")
+    defaults = Scenario()
+    names = [f.name for f in dataclasses.fields(Scenario)]
+    for key, value in data.items():
+        if key not in names:
+            raise ScenarioError(f"{path}: {key}: unknown field (one of {', '.join(names)})")
+        default = getattr(defaults, key)
+        want = list if isinstance(default, list) else dict if isinstance(default, dict) or hasattr(default, "__dataclass_fields__") or key == "plant" else None
+        if want is not None and not isinstance(value, want):
+            raise ScenarioError(f"{path}: {key}: expected a {'list' if want is list else 'mapping'}, got {value!r:.60}")
 
 
 def validate(sc: Scenario) -> None:
@@ -136,6 +168,9 @@ def validate(sc: Scenario) -> None:
         if not math.isfinite(x):
             fail(name, f"must be finite, got {x}")
 
+    for name, kind in (("moves", list), ("initial_error", dict), ("gains", dict), ("gravity", list)):
+        if not isinstance(getattr(sc, name), kind):
+            fail(name, f"expected a {'list' if kind is list else 'mapping'}, got {getattr(sc, name)!r}")
     for k, mv in enumerate(sc.moves):
         finite(f"moves[{k}].delta", mv.delta)
         if not (math.isfinite(mv.start) and math.isfinite(mv.end) and 0 <= mv.start < mv.end):

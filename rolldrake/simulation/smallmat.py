@@ -128,7 +128,7 @@ def null_space(W):
     """Orthonormal basis (columns) of Ker W for W of full row rank: modified
     Gram-Schmidt with column pivoting on the projector I - W^T (W W^T)^-1 W."""
     r, n = W.shape
-    P = -tmatmul(W, row_solve(W, W))
+    P = -tmatmul(W, solve(matmul(W, W.T.copy()), W))
     for i in range(n):
         P[i, i] += 1.0
     N = np.zeros((n, n - r))
