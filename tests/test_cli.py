@@ -16,7 +16,7 @@ KEYS = {
 
 
 def run(*args):
-    return subprocess.run([sys.executable, "-m", "rolldrake.cli", *args], capture_output=True, text=True, cwd=ROOT)
+    return subprocess.run([sys.executable, "-m", "rolldrake", *args], capture_output=True, text=True, cwd=ROOT)
 
 
 def test_json_lines_and_python_call_agree():

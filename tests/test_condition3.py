@@ -80,8 +80,8 @@ def test_margin_is_a_squeeze_inside_every_cone():
 
 
 def test_margin_orders_grasps_by_friction():
-    lo = rolldrake.analyze(rolldrake.grasp.grasp_from_dict({**_fig3c_dict(), "friction": 0.2}))
-    hi = rolldrake.analyze(rolldrake.grasp.grasp_from_dict({**_fig3c_dict(), "friction": 1.0}))
+    lo = rolldrake.analyze(rolldrake.analysis.grasp_from_dict({**_fig3c_dict(), "friction": 0.2}))
+    hi = rolldrake.analyze(rolldrake.analysis.grasp_from_dict({**_fig3c_dict(), "friction": 1.0}))
     # with more friction the same squeeze sits deeper inside wider cones
     assert hi.condition_3_result.margin > lo.condition_3_result.margin
 
@@ -144,7 +144,7 @@ def test_witnesses_solve_the_papers_dense_eq21(name):
 def test_cone_edges_are_inscribed():
     """Eqs. 16-17: every edge lies on or inside the true cone; planar edges are
     exactly its boundary, spatial force edges touch the circle |f_t| = mu f_n."""
-    from rolldrake.cones import cone_edges
+    from rolldrake.analysis.cones import cone_edges
 
     rng = np.random.default_rng(11)
     for _ in range(20):
