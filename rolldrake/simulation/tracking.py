@@ -181,6 +181,9 @@ def simulate_tracking(ts: TrackingSystem, sc: Scenario, progress: bool | None = 
     except KeyboardInterrupt:
         failure = f"interrupted at t = {root.get_time():.3f} s"
     wall = time.perf_counter() - wall0
+    times = ts.loggers["state"].FindLog(root).sample_times()
+    if failure is None and (not len(times) or times[-1] < root.get_time() - 1e-9):
+        ts.diagram.ForcedPublish(root)  # a last sample at the end time
     if progress:
         sys.stderr.write("\n")
     if ts.visualizer is not None:

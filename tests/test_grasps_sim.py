@@ -1,0 +1,209 @@
+"""Any planar grasp in simulation: generated hands, hand files with three-link
+fingers, the starting state, zeta_d from moves, refusal of grasps failing a
+condition, and identical results from two simulators of one diagram."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import GRASPS, ROOT
+from rolldrake.analysis import load_grasp
+from rolldrake.simulation.builders import minimum_jerk_moves
+from rolldrake.simulation.generated_hand import GeneratedHand, clearance, design_hand
+from rolldrake.simulation.initial import object_poses
+from rolldrake.simulation.scenario import Move, Scenario, load_scenario
+from rolldrake.simulation.tracking import initial_plant_state, make_simulator, make_tracking_diagram, simulate_tracking
+
+
+def test_generated_fig3c_hand_is_the_sdf_hand():
+    """The generator's preferred finger (60 deg bend, pad middle on the
+    object) is how hand_fig3c.sdf was made: same bases, same nominal posture."""
+    sdf = make_tracking_diagram(load_scenario(), None)
+    gen = make_tracking_diagram(Scenario(grasp=str(GRASPS / "fig3c.yaml")), None)
+    for a, b in zip(sdf.hand.fingers, gen.hand.fingers):
+        assert np.allclose(a.base, b.base, atol=1e-8), a.name
+        assert np.allclose(a.q_nominal, b.q_nominal, atol=1e-9)
+        assert np.allclose(a.pad, b.pad)
+
+
+@pytest.mark.parametrize("grasp,joints", [("fig3c", 2), ("fig3c", 3), ("disc3", 2), ("disc3", 3), ("chain3", 2), ("chain3", 3)])
+def test_generated_hands_are_collision_free_and_touch_mid_pad(grasp, joints):
+    g = load_grasp(GRASPS / f"{grasp}.yaml")
+    gen = GeneratedHand(joints=joints)
+    designs = design_hand(g, gen)
+    margin = gen.clearance * min(o.radius for o in g.objects)
+    for j, d in enumerate(designs):
+        others = designs[:j] + designs[j + 1 :]
+        assert clearance(d, g.finger_contacts[j].object, g, others) >= margin
+    sc = Scenario(grasp=str(GRASPS / f"{grasp}.yaml"), generated_hand=gen)
+    ts = make_tracking_diagram(sc, None)
+    geom = ts.estimator.geometry(initial_plant_state(ts, sc))
+    assert np.allclose(geom.pad_s, [0.5 * f.pad[1] for f in ts.hand.fingers], atol=1e-9)  # mid-pad
+    assert all(f.s == joints for f in ts.hand.fingers)
+
+
+def test_crowded_grasp_is_refused_with_the_finger_named(tmp_path):
+    """Two fingers 10 deg apart on one disc cannot both be placed."""
+    p = tmp_path / "crowded.yaml"
+    p.write_text(
+        "dimension: 2\nfriction: 0.5\nobjects:\n  - {name: d, radius: 0.1, mass: 1.0, position: [0, 0]}\n"
+        "finger_contacts:\n  - {finger: a, object: d, angle_deg: 0}\n  - {finger: b, object: d, angle_deg: 10}\n"
+        "  - {finger: c, object: d, angle_deg: 130}\n  - {finger: e, object: d, angle_deg: 250}\n"
+    )
+    out = subprocess.run([sys.executable, "-m", "rolldrake", "track", "--grasp", str(p), "--out", str(tmp_path / "o")], capture_output=True, text=True, cwd=ROOT)
+    lines = [ln for ln in out.stderr.strip().splitlines() if not ln.startswith("INFO:drake")]
+    assert out.returncode == 2 and len(lines) == 1, out.stderr
+    assert "generated_hand: finger " in lines[0] and "no collision-free placement" in lines[0]
+
+
+def test_three_link_hand_file_runs_like_the_generated_hand(tmp_path):
+    """A hand given as an SDF file with three-link fingers (models/finger3.sdf
+    welded where the generator puts its bases) gives the generated hand's run."""
+    from rolldrake.simulation.generated_hand import _pose  # noqa: F401  (the same planar poses)
+
+    grasp = GRASPS / "disc3.yaml"
+    designs = design_hand(load_grasp(grasp), GeneratedHand(joints=3))
+    assert not any(d.mirror for d in designs)
+    parts = []
+    for d in designs:
+        yaw = d.a[0] - d.q[0]
+        parts.append(
+            f'<include><uri>package://rolldrake/finger3.sdf</uri><name>{d.name}</name><pose>{d.o[0][0]:.12f} {d.o[0][1]:.12f} 0 0 0 {yaw:.12f}</pose></include>'
+            f'<joint name="{d.name}_weld" type="fixed"><parent>world</parent><child>{d.name}::base</child></joint>'
+        )
+    hand = tmp_path / "hand3.sdf"
+    hand.write_text(f'<?xml version="1.0"?><sdf version="1.9"><model name="hand">{"".join(parts)}</model></sdf>')
+    moves = [Move("disc.y", 0.005, 0.0, 0.3)]
+    runs = []
+    for h in (str(hand), ""):
+        sc = Scenario(grasp=str(grasp), hand=h, generated_hand=GeneratedHand(joints=3), moves=moves, duration=0.3)
+        ts = make_tracking_diagram(sc, None)
+        r = simulate_tracking(ts, sc, progress=False)
+        assert r.failure is None
+        runs.append(r.log["zeta"])
+    assert np.allclose(runs[0], runs[1], atol=1e-6)
+
+
+def test_two_simulators_of_one_diagram_give_identical_results():
+    """Per-run data lives in the Context: a second simulator of the same
+    diagram, after a first ran, repeats it exactly."""
+    sc = load_scenario()
+    sc.duration = 0.2
+    ts = make_tracking_diagram(sc, None)
+    logs = []
+    for _ in range(2):
+        sim = make_simulator(ts, sc)
+        sim.AdvanceTo(sc.duration)
+        logs.append(ts.loggers["state"].FindLog(sim.get_context()).data().copy())
+    assert logs[0].shape == logs[1].shape and np.array_equal(logs[0], logs[1])
+    # and interleaved: two live simulators stepped in turn
+    a, b = make_simulator(ts, sc), make_simulator(ts, sc)
+    for t in np.arange(0.02, 0.2 + 1e-9, 0.02):
+        a.AdvanceTo(t)
+        b.AdvanceTo(t)
+    xa = ts.loggers["state"].FindLog(a.get_context()).data()
+    xb = ts.loggers["state"].FindLog(b.get_context()).data()
+    n = min(xa.shape[1], logs[0].shape[1])  # AdvanceTo in steps may log one more sample at the last stop
+    assert np.array_equal(xa, xb) and n >= 25 and np.array_equal(xa[:, :n], logs[0][:, :n])
+
+
+def test_object_poses_keep_contacts_and_hit_zeta():
+    g = load_grasp(GRASPS / "chain3.yaml")
+    zeta = ("d0.x", "d0.y", "d0.phi", "d1.y", "d2.y")
+    target = np.array([-0.2 + 0.003, -0.002, 0.05, 0.004, -0.003])
+    p = object_poses(g, zeta, target).reshape(3, 3)
+    for (a, b) in ((0, 1), (1, 2)):
+        assert np.isclose(np.linalg.norm(p[a, :2] - p[b, :2]), 0.2, atol=1e-12)
+    assert np.allclose([p[0, 0], p[0, 1], p[0, 2], p[1, 1], p[2, 1]], target, atol=1e-12)
+    assert p[1, 2] == 0.0 and p[2, 2] == 0.0  # the free coordinates stay where they were
+    # Fig. 6: x_B2 follows from the contact, phi_B2 = 0
+    g = load_grasp(GRASPS / "fig3c.yaml")
+    p = object_poses(g, ("left.x", "left.y", "left.phi", "right.y"), np.array([-0.096, -0.004, 0.04, 0.004]))
+    assert np.isclose(p[3], -0.096 + np.sqrt(0.2**2 - 0.008**2)) and p[5] == 0.0
+
+
+def test_minimum_jerk_moves_are_exact():
+    """Two overlapping moves of one component and one of another: values,
+    rates and accelerations of the piecewise quintic against the formula."""
+    moves = [Move("a", 0.02, 0.1, 0.6), Move("a", -0.01, 0.4, 1.2), Move("b", 0.3, 0.0, 1.0)]
+    traj = minimum_jerk_moves(np.array([1.0, 2.0]), ("a", "b"), moves, 1.5)
+
+    def s(x):
+        x = np.clip(x, 0, 1)
+        return 10 * x**3 - 15 * x**4 + 6 * x**5, (30 * x**2 - 60 * x**3 + 30 * x**4), (60 * x - 180 * x**2 + 120 * x**3)
+
+    for t in np.linspace(0, 2.0, 57):
+        want = np.array([1.0, 2.0]), np.zeros(2), np.zeros(2)
+        for mv in moves:
+            c = 0 if mv.zeta == "a" else 1
+            T = mv.end - mv.start
+            v, d, dd = s((t - mv.start) / T)
+            inside = mv.start < t < mv.end
+            want[0][c] += mv.delta * v
+            want[1][c] += mv.delta * d / T * inside
+            want[2][c] += mv.delta * dd / T**2 * inside
+        assert np.allclose(traj.value(t).ravel(), want[0], atol=1e-12)
+        assert np.allclose(traj.EvalDerivative(t, 1).ravel(), want[1], atol=1e-9)
+        assert np.allclose(traj.EvalDerivative(t, 2).ravel(), want[2], atol=1e-7)
+
+
+@pytest.mark.parametrize(
+    "grasp,joints,moves",
+    [
+        ("disc3", 2, ["disc.x=0.01", "disc.phi=0.1"]),
+        ("fig3c", 2, ["left.phi=0.05", "right.y=0.01"]),
+        ("chain3", 2, ["d1.y=0.005"]),
+        ("disc3", 3, ["disc.y=0.01"]),
+    ],
+)
+def test_short_runs_of_new_grasps_track(tmp_path, grasp, joints, moves):
+    """rolldrake track --grasp FILE --move ...: 0.5 s of a 1 s move, no
+    failure, every contact kept, the error well under the move."""
+    args = [sys.executable, "-m", "rolldrake", "track", "--grasp", str(GRASPS / f"{grasp}.yaml"), "--joints", str(joints), "--duration", "0.5", "--out", str(tmp_path)]
+    for mv in moves:
+        args += ["--move", mv]
+    out = subprocess.run(args, capture_output=True, text=True, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    log = np.load(tmp_path / "log.npz")
+    assert log["t"][-1] >= 0.5 - 1e-9
+    assert np.all(log["f_normal"][log["t"] > 0.02] > 0.5)
+    err = np.abs(log["zeta"][-1] - log["zeta_d"][-1])
+    for mv in moves:
+        name, delta = mv.split("=")
+        k = list(log["zeta_names"]).index(name)
+        assert abs(log["zeta_d"][-1, k] - log["zeta_d"][0, k]) > 0.4 * abs(float(delta))  # it is moving
+        assert err[k] < 0.05 * abs(float(delta))
+
+
+def test_unknown_move_name_lists_the_valid_names(tmp_path):
+    out = subprocess.run(
+        [sys.executable, "-m", "rolldrake", "track", "--grasp", str(GRASPS / "disc3.yaml"), "--move", "disc.q=0.1", "--out", str(tmp_path)],
+        capture_output=True, text=True, cwd=ROOT,
+    )  # fmt: skip
+    assert out.returncode == 2
+    assert out.stderr.strip().splitlines() == ["error: --move disc.q=0.1: unknown zeta component 'disc.q' (valid: disc.x, disc.y, disc.phi)"]
+    out = subprocess.run([sys.executable, "-m", "rolldrake", "track", "--move", "right.y", "--out", str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
+    assert out.returncode == 2 and out.stderr.strip().splitlines() == ["error: --move: expected NAME=DELTA with a finite number, got 'right.y'"]
+
+
+@pytest.mark.parametrize(
+    "grasp,move,condition,failure",
+    [("fig3a", "right.y=0.02", "Condition 3 fails", "slip at t = 0.5"), ("fig3b", "right.y=0.0", "Condition 1 fails", "contact lost at t = 0.0")],
+)
+def test_failing_grasps_refused_then_forced(tmp_path, grasp, move, condition, failure):
+    """Refused with the condition named (exit 2); with --force the run goes
+    ahead and ends by saying how it failed (exit 1), logs kept: Fig. 3(a)
+    holds its discs against gravity (the fingers below can push up) but slips
+    when the right disc must rise 2 cm; Fig. 3(b) loses its contacts at once."""
+    base = [sys.executable, "-m", "rolldrake", "track", "--grasp", str(GRASPS / f"{grasp}.yaml"), "--move", move, "--out", str(tmp_path)]
+    out = subprocess.run(base, capture_output=True, text=True, cwd=ROOT)
+    lines = [ln for ln in out.stderr.strip().splitlines() if not ln.startswith("INFO:drake")]
+    assert out.returncode == 2 and len(lines) == 1 and condition in lines[0] and "--force" in lines[0]
+    out = subprocess.run(base + ["--force"], capture_output=True, text=True, cwd=ROOT)
+    assert out.returncode == 1, out.stderr
+    assert f"FAILED: {failure}" in out.stderr and "Traceback" not in out.stderr
+    assert (tmp_path / "log.npz").is_file() and (tmp_path / "tracking.png").is_file()
