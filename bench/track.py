@@ -1,15 +1,16 @@
 #!/usr/bin/env python
 """Benchmark of the tracking run (run by hand):  python bench/track.py [--repeat N]
 
-In one run, interleaved, for point and hydroelastic contact:
-  * wall time of the 1 s tracking simulation (estimator + eq. 25 controller in
-    Python with compiled kernels, loggers on, no Meshcat) at the default rates
-    and at 500 Hz eq. 25 / 250 Hz logging;
-  * the PD floor: the same plant in the same grasp replaying the default run's
-    logged joint trajectory and torques through Drake's built-in PD actuators
-    (no Python in the loop), the cost floor of the plant;
-then the warm per-call cost (median) of the controller, the estimator, the
-squeeze QP and the contact monitor.
+1. In one run, interleaved, for point and hydroelastic contact: wall time of
+   the 1 s Fig. 6 run (estimator + eq. 25 controller in Python with compiled
+   kernels, loggers and the run monitor on, no Meshcat) at the default rates
+   and at 500 Hz eq. 25 / 250 Hz logging, against the PD floor: the same
+   plant in the same grasp replaying the run's logged joint trajectory and
+   torques through Drake's built-in PD actuators (no Python in the loop).
+2. Warm per-call cost (median) of the estimator, the controller, the squeeze
+   QP and the contact monitor for grasps of growing m and n: the Fig. 6 grasp
+   with its SDF hand, one disc held by three fingers, Fig. 3(c) with
+   three-joint fingers, and chains of 2 to 6 discs held by two fingers each.
 """
 
 from __future__ import annotations
@@ -17,20 +18,27 @@ from __future__ import annotations
 import argparse
 import copy
 import statistics
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
-from pydrake.multibody.plant import AddMultibodyPlant
+import yaml
 from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from rolldrake.analysis.grasp import load_grasp
-from rolldrake.hand import add_hand_and_objects, describe_hand, resolve
-from rolldrake.scenario import load_scenario
-from rolldrake.simulation import make_simulator, make_tracking_diagram
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+
+from conftest import chain_grasp_dict  # noqa: E402
+from rolldrake.simulation.builders import add_plant_with_hand_and_objects, load_run_grasp  # noqa: E402
+from rolldrake.simulation.generated_hand import GeneratedHand  # noqa: E402
+from rolldrake.simulation.scenario import Move, Scenario, load_scenario  # noqa: E402
+from rolldrake.simulation.tracking import make_simulator, make_tracking_diagram  # noqa: E402
 
 
 def tracking_wall(sc):
@@ -52,20 +60,19 @@ def pd_wall(sc, run) -> tuple[float, int]:
     (TrajectorySources, all C++). Returns the wall time and the number of
     contacts at the end (five, as in the tracking run)."""
     t, tau, state = run
-    grasp = load_grasp(resolve(sc.grasp))
+    grasp, _ = load_run_grasp(sc)
     builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(sc.plant, builder)
-    plant.mutable_gravity_field().set_gravity_vector(np.asarray(sc.gravity))
-    add_hand_and_objects(plant, sc.hand, sc.object_model, grasp)
-    for a in range(plant.num_actuators()):
-        plant.get_joint_actuator(JointActuatorIndex(a)).set_controller_gains(PdControllerGains(p=30.0, d=0.3))
-    plant.Finalize()
-    hand = describe_hand(plant, grasp)
+
+    def gains(plant):
+        for a in range(plant.num_actuators()):
+            plant.get_joint_actuator(JointActuatorIndex(a)).set_controller_gains(PdControllerGains(p=30.0, d=0.3))
+
+    plant, _, hand = add_plant_with_hand_and_objects(builder, sc, grasp, customize=gains)
     nq = plant.num_positions()
     for f in hand.fingers:
-        rows = list(f.joint_q) + [nq + v for v in f.joint_v]
+        rows = list(f.q) + [nq + v for v in f.v]
         src = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(t, state[rows])))
-        builder.Connect(src.get_output_port(), plant.get_desired_state_input_port(f.link2.model_instance()))
+        builder.Connect(src.get_output_port(), plant.get_desired_state_input_port(f.distal.model_instance()))
     ff = builder.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(t, tau)))
     builder.Connect(ff.get_output_port(), plant.get_actuation_input_port())
     diagram = builder.Build()
@@ -82,11 +89,11 @@ def pd_wall(sc, run) -> tuple[float, int]:
 
 
 def per_call(sc, repeat=2000) -> dict:
-    """Median warm cost of one call of each piece, 0.3 s into the run."""
+    """Median warm cost [us] of one call of each piece, 0.2 s into the run."""
     ts = make_tracking_diagram(sc, None)
     sim = make_simulator(ts, sc)
     root = sim.get_mutable_context()
-    sim.AdvanceTo(0.3)
+    sim.AdvanceTo(0.2)
     x = ts.plant.GetPositionsAndVelocities(ts.plant.GetMyContextFromRoot(root))
     c, c_ctx = ts.controller, ts.controller.GetMyContextFromRoot(root)
     geom = ts.estimator.geometry(x)
@@ -102,13 +109,16 @@ def per_call(sc, repeat=2000) -> dict:
             t0 = time.perf_counter()
             fn()
             t.append(time.perf_counter() - t0)
-        return statistics.median(t)
+        return 1e6 * statistics.median(t)
 
     return {
-        "controller (eq. 25 torque)": med(lambda: c.tau(c_ctx)),
-        "estimator (geometry)": med(lambda: ts.estimator.geometry(x)),
-        "internal-force QP": med(lambda: c.internal_force_qp(x, geom, desired), repeat // 10),
-        "contact monitor": med(lambda: ts.monitor._calc(m_ctx, m_out)),
+        "m": ts.grasp.m,
+        "n": ts.grasp.n,
+        "joints": int(ts.hand.start[-1]),
+        "estimator": med(lambda: ts.estimator.geometry(x)),
+        "controller": med(lambda: c.tau(c_ctx)),
+        "squeeze QP": med(lambda: c.internal_force_qp(x, geom, desired), repeat // 10),
+        "monitor": med(lambda: ts.monitor._calc(m_ctx, m_out)),
     }
 
 
@@ -146,13 +156,24 @@ def main():
                 walls[name].append(w[name])
                 ratios[name].append(w[name] / f)
         floor = statistics.median(floors)
-        print(f"{model:<13} {'PD floor (replay, no Python)':<34} {floor:>8.3f} {1.0:>6.2f} {1 / floor:>11.2f}  ({min(contacts)}-{max(contacts)} contacts at the end)")
+        print(f"{model:<13} {'PD floor (replay, no Python)':<34} {floor:>8.3f} {1.0:>6.2f} {1 / floor:>11.2f}  ({min(contacts)}-{max(contacts)} contacts at the end)", flush=True)
         for name in runs:
             wall = statistics.median(walls[name])
-            print(f"{model:<13} {name:<34} {wall:>8.3f} {statistics.median(ratios[name]):>6.2f} {1 / wall:>11.2f}")
-    for name, t in per_call(load_scenario()).items():
-        print(f"{name:<28} {t * 1e6:7.1f} us per call (median, warm, point contact)")
+            print(f"{model:<13} {name:<34} {wall:>8.3f} {statistics.median(ratios[name]):>6.2f} {1 / wall:>11.2f}", flush=True)
+    print("\nper call, median, warm, point contact [us]")
+    print(f"{'grasp':<26} {'m':>2} {'n':>2} {'joints':>6} {'estimator':>9} {'controller':>10} {'squeeze QP':>10} {'monitor':>8}")
+    tmp = Path(tempfile.mkdtemp())
+    cases = {"Fig. 6 (SDF hand)": load_scenario(), "disc3 (3 fingers)": Scenario(grasp=str(ROOT / "models/grasps/disc3.yaml")),
+             "Fig. 3(c), 3 joints": Scenario(grasp=str(ROOT / "models/grasps/fig3c.yaml"), generated_hand=GeneratedHand(joints=3))}  # fmt: skip
+    for m in (2, 3, 4, 6):
+        p = tmp / f"chain{m}.yaml"
+        p.write_text(yaml.safe_dump(chain_grasp_dict(m)))
+        cases[f"chain of {m}"] = Scenario(grasp=str(p), moves=[Move("d0.y", 0.0)])
+    for name, sc in cases.items():
+        r = per_call(sc)
+        print(f"{name:<26} {r['m']:>2} {r['n']:>2} {r['joints']:>6} {r['estimator']:>9.1f} {r['controller']:>10.1f} {r['squeeze QP']:>10.1f} {r['monitor']:>8.1f}", flush=True)
 
 
 if __name__ == "__main__":
+    np.set_printoptions(precision=3)
     main()

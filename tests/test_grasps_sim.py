@@ -19,15 +19,20 @@ from rolldrake.simulation.scenario import Move, Scenario, load_scenario
 from rolldrake.simulation.tracking import initial_plant_state, make_simulator, make_tracking_diagram, simulate_tracking
 
 
-def test_generated_fig3c_hand_is_the_sdf_hand():
-    """The generator's preferred finger (60 deg bend, pad middle on the
-    object) is how hand_fig3c.sdf was made: same bases, same nominal posture."""
+def test_hand_fig3c_sdf_is_a_generated_design():
+    """hand_fig3c.sdf is the generator's finger with a 60 deg bend and a pad as
+    long as the links, the middle of the pad on the object: same bases."""
+    from rolldrake.simulation.generated_hand import finger_design
+
     sdf = make_tracking_diagram(load_scenario(), None)
-    gen = make_tracking_diagram(Scenario(grasp=str(GRASPS / "fig3c.yaml")), None)
-    for a, b in zip(sdf.hand.fingers, gen.hand.fingers):
-        assert np.allclose(a.base, b.base, atol=1e-8), a.name
-        assert np.allclose(a.q_nominal, b.q_nominal, atol=1e-9)
-        assert np.allclose(a.pad, b.pad)
+    g = load_grasp(GRASPS / "fig3c.yaml")
+    for f, fc in zip(sdf.hand.fingers, g.finger_contacts):
+        ob = g.objects[fc.object]
+        d = finger_design(fc.finger, ob.position + ob.radius * fc.direction, -fc.direction, 0.1, 0.1, 2, 60.0, False)
+        yaw = np.angle(np.exp(1j * (d.a[0] - d.q[0])))
+        assert np.allclose(f.base, [*d.o[0], yaw], atol=1e-8), f.name
+        assert np.allclose(f.q_nominal, d.q, atol=1e-9)
+        assert np.allclose(f.pad, (0.0, 0.1))
 
 
 @pytest.mark.parametrize("grasp,joints", [("fig3c", 2), ("fig3c", 3), ("disc3", 2), ("disc3", 3), ("chain3", 2), ("chain3", 3)])
@@ -42,7 +47,7 @@ def test_generated_hands_are_collision_free_and_touch_mid_pad(grasp, joints):
     sc = Scenario(grasp=str(GRASPS / f"{grasp}.yaml"), generated_hand=gen)
     ts = make_tracking_diagram(sc, None)
     geom = ts.estimator.geometry(initial_plant_state(ts, sc))
-    assert np.allclose(geom.pad_s, [0.5 * f.pad[1] for f in ts.hand.fingers], atol=1e-9)  # mid-pad
+    assert np.allclose(geom.pad_s, [0.5 * (f.pad[0] + f.pad[1]) for f in ts.hand.fingers], atol=1e-9)  # mid-pad
     assert all(f.s == joints for f in ts.hand.fingers)
 
 
@@ -63,10 +68,9 @@ def test_crowded_grasp_is_refused_with_the_finger_named(tmp_path):
 def test_three_link_hand_file_runs_like_the_generated_hand(tmp_path):
     """A hand given as an SDF file with three-link fingers (models/finger3.sdf
     welded where the generator puts its bases) gives the generated hand's run."""
-    from rolldrake.simulation.generated_hand import _pose  # noqa: F401  (the same planar poses)
-
     grasp = GRASPS / "disc3.yaml"
-    designs = design_hand(load_grasp(grasp), GeneratedHand(joints=3))
+    gen = GeneratedHand(joints=3, pad_ratio=1.0, bends=[60.0])  # finger3.sdf: pad 0.1 m, nominal (0, -30, -30) deg
+    designs = design_hand(load_grasp(grasp), gen)
     assert not any(d.mirror for d in designs)
     parts = []
     for d in designs:
@@ -80,7 +84,7 @@ def test_three_link_hand_file_runs_like_the_generated_hand(tmp_path):
     moves = [Move("disc.y", 0.005, 0.0, 0.3)]
     runs = []
     for h in (str(hand), ""):
-        sc = Scenario(grasp=str(grasp), hand=h, generated_hand=GeneratedHand(joints=3), moves=moves, duration=0.3)
+        sc = Scenario(grasp=str(grasp), hand=h, generated_hand=gen, moves=moves, duration=0.3)
         ts = make_tracking_diagram(sc, None)
         r = simulate_tracking(ts, sc, progress=False)
         assert r.failure is None
@@ -190,20 +194,20 @@ def test_unknown_move_name_lists_the_valid_names(tmp_path):
     assert out.returncode == 2 and out.stderr.strip().splitlines() == ["error: --move: expected NAME=DELTA with a finite number, got 'right.y'"]
 
 
-@pytest.mark.parametrize(
-    "grasp,move,condition,failure",
-    [("fig3a", "right.y=0.02", "Condition 3 fails", "slip at t = 0.5"), ("fig3b", "right.y=0.0", "Condition 1 fails", "contact lost at t = 0.0")],
-)
-def test_failing_grasps_refused_then_forced(tmp_path, grasp, move, condition, failure):
+@pytest.mark.parametrize("grasp,condition,failure", [("fig3a", "Condition 3 fails", "contact lost at t = 0.02"), ("fig3b", "Condition 1 fails", "contact ")])
+def test_failing_grasps_refused_then_forced(tmp_path, grasp, condition, failure):
     """Refused with the condition named (exit 2); with --force the run goes
-    ahead and ends by saying how it failed (exit 1), logs kept: Fig. 3(a)
-    holds its discs against gravity (the fingers below can push up) but slips
-    when the right disc must rise 2 cm; Fig. 3(b) loses its contacts at once."""
-    base = [sys.executable, "-m", "rolldrake", "track", "--grasp", str(GRASPS / f"{grasp}.yaml"), "--move", move, "--out", str(tmp_path)]
+    ahead and ends by saying how it failed (exit 1), logs kept. Without
+    gravity Fig. 3(a) has no internal force (I_I = 0) to hold its discs with,
+    so every contact goes slack at once; Fig. 3(b)'s discs slide down between
+    the pads (Ker L: the fingers do not hold them vertically)."""
+    p = tmp_path / "s.yaml"
+    p.write_text(f"grasp: {GRASPS / (grasp + '.yaml')}\n" + ("gravity: [0, 0, 0]\n" if grasp == "fig3a" else ""))
+    base = [sys.executable, "-m", "rolldrake", "track", "--scenario", str(p), "--duration", "0.5", "--out", str(tmp_path / "o")]
     out = subprocess.run(base, capture_output=True, text=True, cwd=ROOT)
     lines = [ln for ln in out.stderr.strip().splitlines() if not ln.startswith("INFO:drake")]
     assert out.returncode == 2 and len(lines) == 1 and condition in lines[0] and "--force" in lines[0]
     out = subprocess.run(base + ["--force"], capture_output=True, text=True, cwd=ROOT)
     assert out.returncode == 1, out.stderr
     assert f"FAILED: {failure}" in out.stderr and "Traceback" not in out.stderr
-    assert (tmp_path / "log.npz").is_file() and (tmp_path / "tracking.png").is_file()
+    assert (tmp_path / "o" / "log.npz").is_file() and (tmp_path / "o" / "tracking.png").is_file()

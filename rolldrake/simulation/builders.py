@@ -58,11 +58,12 @@ def make_parser(plant) -> Parser:
     return parser
 
 
-def add_plant_with_hand_and_objects(builder, sc: Scenario, grasp: Grasp):
+def add_plant_with_hand_and_objects(builder, sc: Scenario, grasp: Grasp, customize=None):
     """MultibodyPlant and SceneGraph with the discs (built from the grasp) and
-    the hand: the scenario's SDF file, or one generated for the grasp.
-    Returns (plant, scene_graph, hand); checks that the hand's pads give the
-    grasp's friction coefficients."""
+    the hand: the scenario's SDF file, or one generated for the grasp;
+    `customize(plant)` may add to it before it is finalized (a table, PD
+    gains). Returns (plant, scene_graph, hand); checks that the hand's pads
+    give the grasp's friction coefficients."""
     plant, scene_graph = AddMultibodyPlant(sc.plant, builder)
     plant.mutable_gravity_field().set_gravity_vector(np.asarray(sc.gravity, float))
     bodies = add_discs(plant, grasp, sc.contact)
@@ -77,6 +78,8 @@ def add_plant_with_hand_and_objects(builder, sc: Scenario, grasp: Grasp):
             add_generated_hand(plant, grasp, sc.generated_hand, sc.contact)
         except HandError as e:
             raise ScenarioError(f"{sc.source}: generated_hand: {e}") from None
+    if customize is not None:
+        customize(plant)
     plant.Finalize()
     try:
         hand = describe_hand(plant, scene_graph, grasp, bodies)

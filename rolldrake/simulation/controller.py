@@ -99,8 +99,8 @@ class RollingController(LeafSystem):
         Jc, JbarT, W, F, M_B, h_B = eq26(*self._eq26_args(x, geom, desired))
         return Jc, JbarT, W, F, (M_B, h_B)
 
-    def _torque(self, x, geom, desired, f_local, theta_0):
-        args = self._eq26_args(x, geom, desired)
+    def _torque(self, x, geom, desired, f_local, theta_0, args=None):
+        args = self._eq26_args(x, geom, desired) if args is None else args
         M, Cv, tau_g = args[:3]
         return eq25_tau(M, Cv, tau_g, x[: self._nq], self._fq, *args[3:], f_local, geom.u, theta_0,
                         self._kp_self, self._kv_self, self._act_of_fv, self._nu)  # fmt: skip
@@ -128,9 +128,10 @@ class RollingController(LeafSystem):
         """A control step: when the squeeze is due the QP picks it on this
         step's inputs, then the sampled torque uses it."""
         x, geom, desired = self.state_input.Eval(context), self.geometry_input.Eval(context), self.desired_input.Eval(context)
+        args = self._eq26_args(x, geom, desired)
         local = context.get_discrete_state(self._f_int).value()
         if self._force.mode == "qp" and qp_due:
-            new = self._qp_solve(self._eq26_args(x, geom, desired), geom)
+            new = self._qp_solve(args, geom)
             if new is None:
                 failures = context.get_discrete_state(self._qp_failures).value()
                 discrete_state.set_value(self._qp_failures, failures + 1.0)
@@ -141,7 +142,7 @@ class RollingController(LeafSystem):
         if self._sampled:
             theta_0 = np.asarray(theta_0)
             theta_0.flags.writeable = False
-            discrete_state.set_value(self._tau, self._torque(x, geom, desired, local, theta_0))
+            discrete_state.set_value(self._tau, self._torque(x, geom, desired, local, theta_0, args))
 
     def _qp_due(self, context) -> bool:
         if self._qp_every <= 1:  # QP event of its own, or every control step

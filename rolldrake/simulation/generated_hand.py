@@ -3,9 +3,10 @@ that at its nominal posture the middle of its pad touches the object at the
 contact angle, built with the plant's API from the grasp's numbers.
 
 Each finger has `joints` links of length `link_ratio` times its object's
-radius; the distal link is the pad. Going back from the pad, each further
-joint bends by the same angle, the links running behind the pad (away from
-the object). Candidates (total bend 60, 45, 75, 90, 30 deg; the chain leaving
+radius, the distal link (the pad) `pad_ratio` times. Going back from the
+pad, each further joint bends by the same angle, the links running behind
+the pad (away from the object). Candidates (total bends `bends`, by default
+90 deg first: a two-link finger's best-conditioned elbow; the chain leaving
 the pad at either end) are tried in that order and the first combination in
 which no link comes within `clearance` of another finger or of an object
 (other than the pad on its own object) is kept (docs/assumptions.md).
@@ -13,7 +14,7 @@ which no link comes within `clearance` of another finger or of an object
 
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.geometry import Box, Cylinder
@@ -24,10 +25,10 @@ from ..analysis.grasp import Grasp
 from .hand import HandError
 from .objects import ContactParameters, combined_friction, object_friction, pad_friction_for, proximity
 
-#: Total bends tried, in order of preference [deg]; each joint after the first turns by bend / (joints - 1).
-BENDS_DEG = (60.0, 45.0, 75.0, 90.0, 30.0)
-#: Link and pad widths as fractions of the link length.
-LINK_WIDTH, PAD_WIDTH = 0.12, 0.1
+#: Link and pad widths as fractions of the link length; the pad collides as a
+#: box PAD_DEPTH thick behind its surface (a disc presses in by millimetres
+#: under SAP; a thin box could be passed through).
+LINK_WIDTH, PAD_WIDTH, PAD_DEPTH = 0.12, 0.1, 0.3
 #: Joint limits: nominal +- this [rad].
 LIMIT_SPAN = np.pi / 2
 LINK_COLOR = [0.55, 0.55, 0.6, 1.0]
@@ -41,6 +42,9 @@ class GeneratedHand:
     joints: int = 2
     link_mass: float = 0.01  # kg per link (Section VIII-B)
     link_ratio: float = 1.0  # link length / radius of the finger's object
+    pad_ratio: float = 1.5  # pad (distal link) length / radius of the finger's object
+    # total bends tried, in order of preference [deg]; each joint after the first turns by bend / (joints - 1)
+    bends: list[float] = field(default_factory=lambda: [90.0, 75.0, 105.0, 60.0, 45.0])
     clearance: float = 0.05  # least gap, as a fraction of the smallest radius
 
 
@@ -55,6 +59,7 @@ class FingerDesign:
     a: np.ndarray
     q: np.ndarray
     length: float
+    pad_length: float
     mirror: bool
     pad_origin: np.ndarray  # distal frame origin (pad from x = 0 to length)
     pad_angle: float
@@ -64,26 +69,26 @@ class FingerDesign:
         caps = [(self.o[k], self.o[k + 1], 0.5 * LINK_WIDTH * self.length) for k in range(len(self.o) - 1)]
         e = np.array([np.cos(self.pad_angle), np.sin(self.pad_angle)])
         inward = -0.5 * PAD_WIDTH * self.length * np.array([-e[1], e[0]])
-        caps.append((self.pad_origin + inward, self.pad_origin + self.length * e + inward, 0.5 * PAD_WIDTH * self.length))
+        caps.append((self.pad_origin + inward, self.pad_origin + self.pad_length * e + inward, 0.5 * PAD_WIDTH * self.length))
         return caps
 
 
-def finger_design(name, P, n, length, joints, bend, mirror) -> FingerDesign:
+def finger_design(name, P, n, length, pad_length, joints, bend, mirror) -> FingerDesign:
     """The finger whose pad middle touches P with outward normal n (at the object)."""
     e = np.array([n[1], -n[0]])  # pad direction: its +y (e^perp) is n
     psi = np.arctan2(e[1], e[0])
-    pad_origin = P - 0.5 * length * e
+    pad_origin = P - 0.5 * pad_length * e
     o = np.empty((joints, 2))
     a = np.empty(joints)
     q = np.zeros(joints)
     beta = np.radians(bend) / (joints - 1)
-    o[-1] = pad_origin + (length * e if mirror else 0.0)
+    o[-1] = pad_origin + (pad_length * e if mirror else 0.0)
     a[-1] = psi + (np.pi if mirror else 0.0)
     for k in range(joints - 1, 0, -1):
         q[k] = beta if mirror else -beta
         a[k - 1] = a[k] - q[k]
         o[k - 1] = o[k] - length * np.array([np.cos(a[k - 1]), np.sin(a[k - 1])])
-    return FingerDesign(name, o, a, q, length, mirror, pad_origin, psi)
+    return FingerDesign(name, o, a, q, length, pad_length, mirror, pad_origin, psi)
 
 
 def _seg_point(p, a, b) -> float:
@@ -130,9 +135,9 @@ def design_hand(grasp: Grasp, gen: GeneratedHand, budget: int = 20000) -> list[F
     for fc in grasp.finger_contacts:
         ob = grasp.objects[fc.object]
         P, n = ob.position + ob.radius * fc.direction, -fc.direction
-        length = gen.link_ratio * ob.radius
+        length, pad = gen.link_ratio * ob.radius, gen.pad_ratio * ob.radius
         options.append(
-            [finger_design(fc.finger, P, n, length, gen.joints, bend, mirror) for bend, mirror in itertools.product(BENDS_DEG, (False, True))]
+            [finger_design(fc.finger, P, n, length, pad, gen.joints, bend, mirror) for bend, mirror in itertools.product(gen.bends, (False, True))]
         )
     chosen: list[FingerDesign] = []
     deepest = [0]
@@ -180,20 +185,22 @@ def add_generated_hand(plant, grasp: Grasp, gen: GeneratedHand, contact: Contact
         depth = 0.2 * L
         for k in range(s):
             distal = k == s - 1
+            Lk = d.pad_length if distal else L  # this link's length
             w = PAD_WIDTH * L if distal else LINK_WIDTH * L
-            centre = RigidTransform([L / 2, -w / 2 if distal else 0.0, 0.0])
-            inertia = SpatialInertia.SolidBoxWithMass(gen.link_mass, L, w, depth).Shift(-centre.translation())
+            centre = RigidTransform([Lk / 2, -w / 2 if distal else 0.0, 0.0])
+            inertia = SpatialInertia.SolidBoxWithMass(gen.link_mass, Lk, w, depth).Shift(-centre.translation())
             body = plant.AddRigidBody(f"link{k + 1}", inst, inertia)
             # link frames sit at their joint, x along the link; the distal one is the pad frame
-            X_body_joint = _pose([L, 0.0], np.pi) if (distal and d.mirror) else RigidTransform()
+            X_body_joint = _pose([Lk, 0.0], np.pi) if (distal and d.mirror) else RigidTransform()
             child = plant.AddFrame(FixedOffsetFrame(f"link{k + 1}_joint", body.body_frame(), X_body_joint, inst))
             joint = plant.AddJoint(RevoluteJoint(f"j{k + 1}", parent, child, [0.0, 0.0, 1.0]))
             joint.set_position_limits([d.q[k] - LIMIT_SPAN], [d.q[k] + LIMIT_SPAN])
             joint.set_default_angle(d.q[k])
             plant.AddJointActuator(f"j{k + 1}", joint)
             if distal:
-                plant.RegisterVisualGeometry(body, centre, Box(L, w, 1.5 * depth), "pad_visual", PAD_COLOR)
-                plant.RegisterCollisionGeometry(body, centre, Box(L, w, 1.5 * depth), "pad", proximity(contact, mu_pad))
+                plant.RegisterVisualGeometry(body, centre, Box(Lk, w, 1.5 * depth), "pad_visual", PAD_COLOR)
+                behind = RigidTransform([Lk / 2, -PAD_DEPTH * L / 2, 0.0])
+                plant.RegisterCollisionGeometry(body, behind, Box(Lk, PAD_DEPTH * L, 1.5 * depth), "pad", proximity(contact, mu_pad))
             else:
                 plant.RegisterVisualGeometry(body, centre, Box(L, w, depth), f"link{k + 1}_visual", LINK_COLOR)
                 parent = plant.AddFrame(FixedOffsetFrame(f"link{k + 1}_tip", body.body_frame(), RigidTransform([L, 0.0, 0.0]), inst))

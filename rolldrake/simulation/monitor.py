@@ -14,8 +14,10 @@ from .kernels import patch_forces_and_slip
 
 class ContactMonitor(LeafSystem):
     """Inputs `contact_results`, `geometry` (from ZetaEstimator); output
-    `contacts` = [f_normal (n + r), slip_speed (n + r)]. An absent contact has
-    normal force 0 and slip speed NaN. Point contact: Drake's normal and slip
+    `contacts` = [f_normal (n + r), slip_speed (n + r), unexpected (1)]: an
+    absent contact has normal force 0 and slip speed NaN; `unexpected` counts
+    contacts between bodies that the grasp does not list (a link on an object,
+    a pad on another object, ...). Point contact: Drake's normal and slip
     speed. Hydroelastic contact: the normal from the current geometry (pad
     normal, line of centres between objects) and the tangential relative
     velocity of the two bodies at the patch centroid."""
@@ -42,7 +44,8 @@ class ContactMonitor(LeafSystem):
         self._k = len(pairs)
         self.contact_results_input = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
         self.geometry_input = self.DeclareAbstractInputPort("geometry", AbstractValue.Make(None))
-        self.contacts_output = self.DeclareVectorOutputPort("contacts", 2 * self._k, self._calc)
+        self.contacts_output = self.DeclareVectorOutputPort("contacts", 2 * self._k + 1, self._calc)
+        self._names = {int(b.index()): b.scoped_name().get_full() for b in (plant.get_body(i) for i in _body_indices(plant))}
         if plant.get_contact_model() != ContactModel.kPoint:  # compile (or load) the kernel now, not in the loop
             z2, r, nF = np.zeros((n, 2)), len(grasp.object_contacts), int(hand.start[-1])
             none = np.empty(0, np.int64)
@@ -53,12 +56,15 @@ class ContactMonitor(LeafSystem):
     def _calc(self, context, output):
         results = self.contact_results_input.Eval(context)
         fn, slip = np.zeros(self._k), np.full(self._k, -1.0)  # -1: no contact seen
+        unexpected = 0
         for c in range(results.num_point_pair_contacts()):
             info = results.point_pair_contact_info(c)
             slot = self._slot.get((int(info.bodyA_index()), int(info.bodyB_index())))
             if slot is not None:
                 fn[slot] += abs(info.contact_force().dot(info.point_pair().nhat_BA_W))
                 slip[slot] = max(slip[slot], info.slip_speed())
+            else:
+                unexpected += 1
         n_h = results.num_hydroelastic_contacts()
         if n_h:
             slots, bodies, pf = np.empty(n_h, np.int64), np.empty((n_h, 2), np.int64), np.empty((n_h, 4))
@@ -67,9 +73,25 @@ class ContactMonitor(LeafSystem):
                 surface = info.contact_surface()
                 bA, bB = self._body_of[surface.id_M()], self._body_of[surface.id_N()]
                 slots[c] = self._slot.get((bA, bB), -1)
+                unexpected += slots[c] < 0
                 bodies[c] = self._role.get(bA, -1), self._role.get(bB, -1)
                 pf[c, :2], pf[c, 2:] = surface.centroid()[:2], info.F_Ac_W().translational()[:2]
             g = self.geometry_input.Eval(context)
             patch_forces_and_slip(slots, bodies, pf, fn, slip, g.p_B, g.pdot_B, g.theta_dot, g.u, g.o, self._start, g.n_O)
         slip[slip < 0] = np.nan
-        output.SetFromVector(np.r_[fn, slip])
+        output.SetFromVector(np.r_[fn, slip, unexpected])
+
+    def unexpected_contacts(self, context) -> list[str]:
+        """Names of the body pairs in contact that the grasp does not list."""
+        results = self.contact_results_input.Eval(context)
+        pairs = [(int(i.bodyA_index()), int(i.bodyB_index())) for i in (results.point_pair_contact_info(c) for c in range(results.num_point_pair_contacts()))]
+        for c in range(results.num_hydroelastic_contacts()):
+            surface = results.hydroelastic_contact_info(c).contact_surface()
+            pairs.append((self._body_of[surface.id_M()], self._body_of[surface.id_N()]))
+        return [f"{self._names[a]} with {self._names[b]}" for a, b in pairs if (a, b) not in self._slot]
+
+
+def _body_indices(plant):
+    from pydrake.multibody.tree import BodyIndex
+
+    return [BodyIndex(i) for i in range(plant.num_bodies())]

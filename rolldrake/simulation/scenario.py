@@ -211,10 +211,12 @@ def validate(sc: Scenario) -> None:
     g = sc.generated_hand
     if g.joints < 2:
         fail("generated_hand.joints", f"a planar finger needs at least two joints (Section IX), got {g.joints}")
-    for name in ("link_mass", "link_ratio", "clearance"):
+    for name in ("link_mass", "link_ratio", "pad_ratio", "clearance"):
         x = getattr(g, name)
         if not (math.isfinite(x) and x > 0):
             fail(f"generated_hand.{name}", f"must be positive, got {x}")
+    if not g.bends or not all(math.isfinite(b) and 0 < b < 180 for b in g.bends):
+        fail("generated_hand.bends", f"expected a list of total bends in (0, 180) deg, got {g.bends}")
     c = sc.contact
     for name in ("point_stiffness", "hunt_crossley_dissipation", "hydroelastic_modulus", "mesh_resolution"):
         x = getattr(c, name)

@@ -100,15 +100,19 @@ def initial_plant_state(ts: TrackingSystem, sc: Scenario) -> np.ndarray:
 
 
 class RunMonitor:
-    """The simulator's monitor: at every logged sample (after settle_time) a
-    contact that carries no force is lost, one sliding faster than
-    slip_threshold slips, a zeta error above divergence_error (or NaN)
-    diverges; each ends the run with EventStatus.ReachedTermination. Also
-    draws the progress bar. It belongs to one simulator (one run)."""
+    """The simulator's monitor: at every logged sample a zeta error above
+    divergence_error (or NaN) diverges; after settle_time, a contact that
+    carries no force is lost, one sliding faster than slip_threshold slips,
+    one whose point leaves its pad has left the pad, and a contact the grasp
+    does not list is unexpected; each ends the run with
+    EventStatus.ReachedTermination. Also draws the progress bar. It belongs
+    to one simulator (one run)."""
 
     def __init__(self, ts: TrackingSystem, sc: Scenario, progress: bool):
         self.ts, self.sc, self.progress = ts, sc, progress
         self.next_check, self.next_bar, self.wall0 = 0.0, 0.0, time.perf_counter()
+        pads = [f.pad or (-np.inf, np.inf) for f in ts.hand.fingers]
+        self.pad_lo, self.pad_hi = np.array([p[0] for p in pads]), np.array([p[1] for p in pads])
 
     def __call__(self, root) -> EventStatus:
         t = root.get_time()
@@ -131,15 +135,34 @@ class RunMonitor:
             return f"diverged at t = {t:.3f} s: |{ts.zeta[k]} - desired| = {abs(err[k]):.3g} (> {sc.divergence_error})"
         if t < sc.settle_time:
             return None
-        out = ts.monitor.contacts_output.Eval(ts.monitor.GetMyContextFromRoot(root))
+        mon_ctx = ts.monitor.GetMyContextFromRoot(root)
+        out = ts.monitor.contacts_output.Eval(mon_ctx)
         k = len(ts.monitor.names)
-        fn, slip = out[:k], out[k:]
+        fn, slip = out[:k], out[k : 2 * k]
+        if out[2 * k] > 0:
+            return f"unexpected contact at t = {t:.3f} s: {'; '.join(ts.monitor.unexpected_contacts(mon_ctx))}"
+        geom = ts.estimator.geometry_output.Eval(est_ctx)
+        off = np.flatnonzero((geom.pad_s < self.pad_lo) | (geom.pad_s > self.pad_hi))
+        if off.size:
+            j = int(off[0])
+            return (f"contact {ts.monitor.names[j]} left the pad at t = {t:.3f} s "
+                    f"({geom.pad_s[j]:.4f} m along it, pad {self.pad_lo[j]:.4g}..{self.pad_hi[j]:.4g} m)")  # fmt: skip
         if (fn <= 0.0).any():
             return f"contact lost at t = {t:.3f} s: {', '.join(ts.monitor.names[i] for i in np.flatnonzero(fn <= 0.0))}"
         if (slip > sc.slip_threshold).any():  # NaN (no contact seen) compares False
             i = int(np.flatnonzero(slip > sc.slip_threshold)[0])
             return f"slip at t = {t:.3f} s: {ts.monitor.names[i]} slides at {slip[i]:.4f} m/s (> {sc.slip_threshold} m/s)"
         return None
+
+
+FAILURE_KINDS = ("contact lost", "left the pad", "unexpected contact", "slip", "diverged", "interrupted")
+
+
+def failure_kind(message: str | None) -> str:
+    """'none' or the kind of a failure message (one of FAILURE_KINDS)."""
+    if not message:
+        return "none"
+    return next((k for k in FAILURE_KINDS if k in message.split(" at t = ")[0]), "diverged")
 
 
 def make_simulator(ts: TrackingSystem, sc: Scenario, progress: bool = False) -> Simulator:
@@ -214,7 +237,8 @@ def collect_log(ts: TrackingSystem, root) -> dict:
         "v": v.T,
         "tau": L["tau"].data()[:, :n_t].T,
         "f_normal": contacts[:k].T,
-        "slip_speed": contacts[k:].T,
+        "slip_speed": contacts[k : 2 * k].T,
+        "unexpected_contacts": contacts[2 * k],
         "internal_force": L["internal_force"].data()[:, :n_t].T,
         "zeta_names": np.array(ts.zeta),
         "contact_names": np.array(ts.monitor.names),
@@ -245,8 +269,9 @@ def summarize(ts: TrackingSystem, sc: Scenario, root, log, wall, failure) -> dic
         "max_slip_speed_per_contact": dict(zip(ts.monitor.names, map(float, slip.max(axis=0)))) if slip.size else {},
         "min_normal_force": float(fn.min()) if fn.size else None,
         "min_normal_force_per_contact": dict(zip(ts.monitor.names, map(float, fn.min(axis=0)))) if fn.size else {},
-        "contact_lost": bool(failure and failure.startswith("contact lost")),
+        "contact_lost": failure_kind(failure) in ("contact lost", "left the pad"),
         "failure": failure,
+        "failure_kind": failure_kind(failure),
         "internal_force_qp_failures": ts.controller.qp_failures(ts.controller.GetMyContextFromRoot(root)),
         "wall_time": wall,
         "realtime_factor": t_end / wall if wall > 0 else None,

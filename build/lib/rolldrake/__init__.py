@@ -1,0 +1,16 @@
+"""rolldrake: rolling-based manipulation of several objects at once
+(Harada, Kaneko, Tsuji), analysed and simulated with Drake.
+
+Subpackages: `rolldrake.analysis` (grasps, Conditions 1-3), `rolldrake.simulation`
+(Drake systems, builders, runs), `rolldrake.cli` (the `rolldrake` command)."""
+
+from importlib.metadata import PackageNotFoundError, version
+
+from .analysis import Grasp, GraspError, Report, analyze, load_grasp
+
+try:
+    __version__ = version("rolldrake")
+except PackageNotFoundError:  # running from a source tree that is not installed
+    __version__ = "0+unknown"
+
+__all__ = ["Grasp", "GraspError", "Report", "__version__", "analyze", "load_grasp"]

@@ -1,0 +1,305 @@
+"""Contact forces: dependency (eq. 10), Condition 2 (eq. 12)
+and Condition 3 (eq. 21, Appendix III) with its direct form and a margin.
+
+Condition 3 is evaluated at rest, p_B-dot = 0: the Coriolis terms vanish, so
+h_B = 0 and b = 0, hence lambda_1-hat = lambda_1 (docs/assumptions.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .cones import block_diag
+from .lp import Block, LPStatus, solve_blocks
+
+#: Multipliers count as non-negative above -LAMBDA_RTOL * force scale.
+LAMBDA_RTOL = 1e-7
+
+
+def dependency(D_LB, D_O, M_B, h_B=None, DOdot_pB=None):
+    """A f_C = b (eq. 10): A = [D_O M^-1 D_LB^T, D_O M^-1 D_O^T],
+    b = D_O M^-1 h_B - D_O-dot p_B-dot."""
+    DOMinv = D_O / np.diag(M_B)  # D_O M^-1, M_B diagonal (eq. 8)
+    A = DOMinv @ np.vstack([D_LB, D_O]).T
+    b = np.zeros(D_O.shape[0])
+    if h_B is not None:
+        b = b + DOMinv @ h_B
+    if DOdot_pB is not None:
+        b = b - DOdot_pB
+    return A, b
+
+
+def partition(AV: np.ndarray, n_finger_cols: int) -> np.ndarray:
+    """Indices of V_1: columns making A V_1 square and nonsingular (eq. 20).
+
+    Object-contact columns are tried first, so lambda_1 holds the forces
+    between objects that eq. 11 determines; finger columns fill any gap."""
+    rows, cols = AV.shape
+    order = list(range(n_finger_cols, cols)) + list(range(n_finger_cols))
+    scale = max(np.linalg.norm(AV), 1e-300)
+    Q, chosen = np.zeros((rows, 0)), []
+    for k in order:
+        if len(chosen) == rows:
+            break
+        a = AV[:, k]
+        res = a - Q @ (Q.T @ a)
+        nr = np.linalg.norm(res)
+        if nr > 1e-9 * scale:
+            Q = np.column_stack([Q, res / nr])
+            chosen.append(k)
+    if len(chosen) < rows:
+        raise ValueError("A V has no nonsingular square partition (Condition 2 fails)")
+    return np.array(chosen, dtype=int)
+
+
+@dataclass(frozen=True)
+class Direction:
+    """One LP of eq. 21 for zeta-ddot = sign * e_k."""
+
+    k: int
+    sign: int
+    status: str  # "optimal" or "infeasible"
+    z: float | None  # optimum of eq. 21: min lambda_1 (capped)
+    lambda_1: np.ndarray | None
+    lambda_2: np.ndarray | None
+
+    @property
+    def feasible(self) -> bool:
+        return self.status == LPStatus.OPTIMAL and self.lambda_1 is not None
+
+
+@dataclass(frozen=True)
+class Condition3:
+    satisfied: bool
+    directions: tuple[Direction, ...]
+    pair_k: int | None  # a k with lambda_1+k + lambda_1-k > 0 (Appendix III)
+    unbounded: bool  # eq. 21 is unbounded: lambda_1 can grow without limit
+    margin: float  # see `condition_3`
+    squeeze_lambda: np.ndarray  # its cone multipliers, mean <= 1
+    squeeze: np.ndarray  # f_C = V lambda of the best internal force
+    z_cap: float
+    tol: float
+
+
+class Condition3Problem:
+    """The data of eqs. 18-21 at rest for one grasp.
+
+    Eq. 21 is posed with lambda_1 kept as variables: D_B^T V lambda = M_B B e
+    (eq. 19 with h-hat = 0) with lambda_2 >= 0 and lambda_1 free, maximize
+    z <= lambda_1. Eliminating lambda_1 by eq. 20 (A V lambda = 0, implied by
+    the first equation since D_O B = 0) gives the paper's dense form
+    M_B B e = H lambda_2; `eq21_dense` keeps that form for checking.
+    """
+
+    def __init__(self, D_LB, D_O, M_B, B, cones, n_finger_contacts):
+        self.D_B = np.vstack([D_LB, D_O])
+        self.M_B, self.B = M_B, B
+        self.V = block_diag(cones)
+        self.n_finger_cols = sum(c.shape[1] for c in cones[:n_finger_contacts])
+        self.A, _ = dependency(D_LB, D_O, M_B)
+        self.AV = self.A @ self.V
+        self.DBtV = self.D_B.T @ self.V
+        self.i1 = partition(self.AV, self.n_finger_cols) if D_O.shape[0] else np.zeros(0, dtype=int)
+        mask = np.ones(self.V.shape[1], dtype=bool)
+        mask[self.i1] = False
+        self.i2 = np.flatnonzero(mask)
+        self.scale = max(np.linalg.norm(M_B @ B), 1e-300)
+        self.z_cap = 10.0 * self.scale
+        self.tol = LAMBDA_RTOL * self.scale
+
+    @property
+    def I_M(self) -> int:
+        return self.B.shape[1]
+
+    @property
+    def n_lambda(self) -> int:
+        return self.V.shape[1]
+
+    def targets(self):
+        for sign in (1, -1):
+            for k in range(self.I_M):
+                e = np.zeros(self.I_M)
+                e[k] = sign
+                yield k, sign, e
+
+    def _lambda_1_rows(self) -> np.ndarray:
+        """Rows lambda_1 - z >= 0 over the variables (lambda, z)."""
+        n1, nv = len(self.i1), self.n_lambda
+        rows = np.zeros((n1, nv + 1))
+        rows[np.arange(n1), self.i1] = 1.0
+        rows[:, nv] = -1.0
+        return rows
+
+    def _bounds(self, top: float):
+        lb = np.zeros(self.n_lambda + 1)
+        lb[self.i1] = -np.inf  # lambda_1 is not sign-constrained in eq. 21
+        lb[-1] = -np.inf
+        ub = np.full(self.n_lambda + 1, np.inf)
+        ub[-1] = top
+        return lb, ub
+
+    def direction_block(self, e) -> Block:
+        """Eq. 21 for zeta-ddot = e: max z s.t. D_B^T V lambda = M_B B e,
+        lambda_2 >= 0, lambda_1 >= z, with z <= z_cap so a grasp whose
+        lambda_1 can grow forever still returns a witness."""
+        lb, ub = self._bounds(self.z_cap)
+        return Block(
+            A_eq=np.hstack([self.DBtV, np.zeros((self.DBtV.shape[0], 1))]),
+            b_eq=self.M_B @ self.B @ e,
+            A_in=self._lambda_1_rows(),
+            b_in=np.zeros(len(self.i1)),
+            lb=lb,
+            ub=ub,
+            c=np.eye(1, self.n_lambda + 1, self.n_lambda).ravel(),
+        )
+
+    def recession_block(self, direction: Block | None = None) -> Block:
+        """max s <= 1 s.t. D_B^T V d = 0, d_2 >= 0, d_1 >= s: s* > 0 iff eq. 21
+        is unbounded (an internal force pushes every lambda_1 up). Shares the
+        matrices of a direction block when one is given."""
+        d = direction if direction is not None else self.direction_block(np.zeros(self.I_M))
+        ub = d.ub.copy()
+        ub[-1] = 1.0
+        return Block(d.A_eq, np.zeros_like(d.b_eq), d.A_in, d.b_in, d.lb, ub, d.c)
+
+    def squeeze_block(self) -> Block:
+        """The margin: max t s.t. D_B^T V y = 0 (a pure internal force, eq. 13),
+        y >= t, mean(y) <= 1. t* in [0, 1] is the best min(lambda)/mean(lambda)
+        of an internal force; 0 when none holds every contact strictly inside
+        its cone. Written with y = s + t, s >= 0, so y >= t needs no rows."""
+        nv, nb = self.n_lambda, self.DBtV.shape[0]
+        A_in = np.full((1, nv + 1), -1.0 / nv)
+        A_in[0, nv] = -1.0
+        return Block(
+            A_eq=np.hstack([self.DBtV, self.DBtV.sum(axis=1, keepdims=True)]),
+            b_eq=np.zeros(nb),
+            A_in=A_in,
+            b_in=np.array([-1.0]),
+            lb=np.concatenate([np.zeros(nv), [-np.inf]]),
+            ub=np.concatenate([np.full(nv, np.inf), [1.0]]),
+            c=np.eye(1, nv + 1, nv).ravel(),
+        )
+
+    @staticmethod
+    def squeeze_multipliers(sol: np.ndarray) -> np.ndarray:
+        """y = s + t from a squeeze-block solution (s, t)."""
+        return sol[:-1] + sol[-1]
+
+    def eq21_dense(self):
+        """The paper's eliminated form: lambda_1 = P lambda_2 (eq. 20, b = 0)
+        and M_B B e = H lambda_2 with H = D_B^T V_2 - D_B^T V_1 (A V_1)^-1 A V_2."""
+        AV1, AV2 = self.AV[:, self.i1], self.AV[:, self.i2]
+        P = -np.linalg.solve(AV1, AV2) if len(self.i1) else np.zeros((0, len(self.i2)))
+        H = self.DBtV[:, self.i2] + self.DBtV[:, self.i1] @ P
+        return P, H
+
+
+def condition_3(problem: Condition3Problem) -> Condition3:
+    """Condition 3: eq. 21 has, for every zeta-ddot = +-e_k, a solution with
+    lambda_1 >= 0, and lambda_1+k + lambda_1-k > 0 for at least one k.
+
+    All 2 I_M programs, the recession program and the squeeze program are
+    solved in one call. If that joint program is infeasible, each direction is
+    solved alone to report which ones fail, and the squeeze alone.
+
+    margin (in [0, 1]) is the squeeze program's t*: the depth inside the cones,
+    min(lambda)/mean(lambda), of the best internal force. 0: no internal force
+    keeps every contact strictly inside its cone; 1: every edge multiplier
+    equal (all contacts pushing alike along their normals). Under Condition 3
+    every direction is produced by its forces plus enough of that squeeze, so
+    the worst direction stays at least `margin` deep in the large-squeeze limit.
+    """
+    p = problem
+    targets = list(p.targets())
+    n1 = len(p.i1)
+    E = np.array([e for _, _, e in targets])
+    base = p.direction_block(E[0])
+    stacks = base.stacked(E @ (p.M_B @ p.B).T)
+    recession = [p.recession_block(base)] if n1 else []
+    status, sols = solve_blocks(stacks + recession + [p.squeeze_block()])
+    if status == LPStatus.OPTIMAL:
+        dir_sols = list(np.vstack([s.reshape(-1, p.n_lambda + 1) for s in sols[: len(stacks)]]))
+        s_star = float(sols[len(stacks)][-1]) if n1 else 0.0
+        squeeze = sols[-1]
+    else:
+        dir_sols = []
+        for _, _, e in targets:
+            st, one = solve_blocks([p.direction_block(e)])
+            dir_sols.append(one[0] if st == LPStatus.OPTIMAL else None)
+        s_star = None
+        if n1:
+            st, one = solve_blocks([p.recession_block()])
+            s_star = float(one[0][-1])
+        squeeze = solve_blocks([p.squeeze_block()])[1][0]
+    directions = []
+    for (k, sign, _), sol in zip(targets, dir_sols):
+        if sol is None:
+            directions.append(Direction(k, sign, LPStatus.INFEASIBLE, None, None, None))
+            continue
+        lam = sol[:-1]
+        directions.append(Direction(k, sign, LPStatus.OPTIMAL, float(sol[-1]), lam[p.i1], lam[p.i2]))
+    all_nonneg = all(d.feasible and (n1 == 0 or d.z >= -p.tol) for d in directions)
+    pair_k = None
+    if all_nonneg:
+        if n1 == 0:
+            pair_k = 0
+        else:
+            L1 = np.array([d.lambda_1 for d in directions])
+            ok = np.flatnonzero(np.all(L1[: p.I_M] + L1[p.I_M :] > p.tol, axis=1))
+            pair_k = int(ok[0]) if ok.size else None
+    satisfied = all_nonneg and pair_k is not None
+    return Condition3(
+        satisfied=satisfied,
+        directions=tuple(directions),
+        pair_k=pair_k,
+        unbounded=bool(s_star is not None and s_star > 1e-9),
+        margin=_clean(float(squeeze[-1])),
+        squeeze_lambda=p.squeeze_multipliers(squeeze),
+        squeeze=p.V @ p.squeeze_multipliers(squeeze),
+        z_cap=p.z_cap,
+        tol=p.tol,
+    )
+
+
+def condition_3_direct(problem: Condition3Problem) -> tuple[list[bool], bool]:
+    """The direct form: for each zeta-ddot = +-e_k, is there lambda >= 0 with
+    D_B^T V lambda = M_B B zeta-ddot and A V lambda = 0?  Also returns whether
+    an internal force (D_B^T V lambda = 0, lambda >= 0) keeps every
+    object-contact multiplier strictly positive, the counterpart of the pair test."""
+    p = problem
+    nv = p.V.shape[1]
+    n_b, n_a = p.DBtV.shape[0], p.AV.shape[0]
+    feas = []
+    for _, _, e in p.targets():
+        blk = Block(
+            A_eq=np.vstack([p.DBtV, p.AV]),
+            b_eq=np.concatenate([p.M_B @ p.B @ e, np.zeros(n_a)]),
+            A_in=np.zeros((0, nv)),
+            b_in=np.zeros(0),
+            lb=np.zeros(nv),
+            ub=np.full(nv, np.inf),
+            c=np.zeros(nv),
+        )
+        feas.append(solve_blocks([blk])[0] == LPStatus.OPTIMAL)
+    if n_a == 0:
+        return feas, True
+    obj_cols = np.arange(p.n_finger_cols, nv)
+    A_in = np.zeros((len(obj_cols), nv))
+    A_in[np.arange(len(obj_cols)), obj_cols] = 1.0
+    blk = Block(
+        A_eq=p.DBtV,
+        b_eq=np.zeros(n_b),
+        A_in=A_in,
+        b_in=np.ones(len(obj_cols)),
+        lb=np.zeros(nv),
+        ub=np.full(nv, np.inf),
+        c=np.zeros(nv),
+    )
+    return feas, solve_blocks([blk])[0] == LPStatus.OPTIMAL
+
+
+def _clean(t: float) -> float:
+    """The squeeze margin with LP round-off below 1e-9 shown as 0."""
+    return 0.0 if t < 1e-9 else min(t, 1.0)

@@ -1,0 +1,311 @@
+"""Grasp description: typed dataclasses loaded from `models/grasps/*.yaml`.
+
+A grasp is m rigid discs (dimension 2) or spheres (dimension 3), n finger
+contacts (one per finger end link) and r contacts between objects (Fig. 2).
+Loading validates every field and raises `GraspError` with a one-line message
+naming the file, the field and the problem.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+#: Two listed objects "touch" when |c_i - c_l| - (r_i + r_l) lies within this
+#: fraction of (r_i + r_l); closer than that is an overlap (docs/assumptions.md).
+TOUCH_RTOL = 1e-3
+
+#: Default number of force edges of a spatial polyhedral friction cone (eq. 16).
+DEFAULT_CONE_EDGES = 8
+#: Default contact-patch radius [m] giving the soft-finger torsion limit
+#: |n| <= (2/3) mu a f_n (docs/assumptions.md).
+DEFAULT_PATCH_RADIUS = 0.005
+
+PLANAR_COORDS = ("x", "y", "phi")
+SPATIAL_COORDS = ("x", "y", "z", "wx", "wy", "wz")
+
+
+class GraspError(ValueError):
+    """A grasp file is invalid; the message is one line: 'FILE: FIELD: problem'."""
+
+
+@dataclass(frozen=True)
+class GraspObject:
+    name: str
+    radius: float
+    mass: float
+    position: np.ndarray  # centre in the world frame, length = dimension
+
+
+@dataclass(frozen=True)
+class FingerContact:
+    finger: str
+    object: int  # index into Grasp.objects
+    direction: np.ndarray  # unit vector, object centre -> contact point
+    friction: float
+
+
+@dataclass(frozen=True)
+class ObjectContact:
+    """The t-th contact between objects i < l (Appendix I, eq. 30)."""
+
+    i: int
+    l: int
+    friction: float
+
+
+@dataclass(frozen=True)
+class Grasp:
+    dimension: int
+    objects: tuple[GraspObject, ...]
+    finger_contacts: tuple[FingerContact, ...]
+    object_contacts: tuple[ObjectContact, ...]
+    zeta: tuple[str, ...] | None = None  # e.g. ("left.x", "left.y", "left.phi", "right.y")
+    cone_edges: int = DEFAULT_CONE_EDGES
+    patch_radius: float = DEFAULT_PATCH_RADIUS
+    source: str = "<memory>"
+    object_index: dict = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def m(self) -> int:
+        return len(self.objects)
+
+    @property
+    def n(self) -> int:
+        return len(self.finger_contacts)
+
+    @property
+    def r(self) -> int:
+        return len(self.object_contacts)
+
+    @property
+    def coords(self) -> tuple[str, ...]:
+        """Names of the components of one object's twist: planar (x, y, phi)."""
+        return PLANAR_COORDS if self.dimension == 2 else SPATIAL_COORDS
+
+    @property
+    def c(self) -> int:
+        """Constraint rows per contact: 2 planar, 4 spatial (soft finger)."""
+        return 2 if self.dimension == 2 else 4
+
+    @property
+    def k(self) -> int:
+        """Velocity components per object: 3 planar, 6 spatial."""
+        return 3 if self.dimension == 2 else 6
+
+    def finger_contact_point(self, j: int) -> np.ndarray:
+        """R_Bi ^Bi p_CBij: contact point of finger j relative to its object centre."""
+        fc = self.finger_contacts[j]
+        return self.objects[fc.object].radius * fc.direction
+
+    def object_contact_points(self, t: int) -> tuple[np.ndarray, np.ndarray]:
+        """Contact t relative to the centres of objects i and l, and the unit
+        normal pointing from l into i (the direction in which l pushes i)."""
+        oc = self.object_contacts[t]
+        oi, ol = self.objects[oc.i], self.objects[oc.l]
+        d = oi.position - ol.position
+        n_li = d / np.linalg.norm(d)
+        return -oi.radius * n_li, ol.radius * n_li, n_li
+
+
+class _Reader:
+    """Field-by-field validation with one-line errors 'FILE: FIELD: problem'."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, where: str, problem: str):
+        raise GraspError(f"{self.source}: {where}: {problem}")
+
+    def mapping(self, value, where, required, optional=()):
+        if not isinstance(value, dict):
+            self.fail(where, f"expected a mapping, got {type(value).__name__}")
+        for key in value:
+            if key not in required and key not in optional:
+                self.fail(f"{where}.{key}" if where else key, "unknown field")
+        for key in required:
+            if key not in value:
+                self.fail(f"{where}.{key}" if where else key, "missing field")
+        return value
+
+    def number(self, value, where, positive=False, nonnegative=False):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(where, f"expected a number, got {value!r}")
+        x = float(value)
+        if not math.isfinite(x):
+            self.fail(where, f"must be finite, got {value!r}")
+        if positive and x <= 0:
+            self.fail(where, f"must be positive, got {value!r}")
+        if nonnegative and x < 0:
+            self.fail(where, f"must be non-negative, got {value!r}")
+        return x
+
+    def vector(self, value, where, length):
+        if not isinstance(value, (list, tuple)):
+            self.fail(where, f"expected a list of {length} numbers, got {value!r}")
+        if len(value) != length:
+            self.fail(where, f"expected {length} components, got {len(value)}")
+        return np.array([self.number(v, f"{where}[{k}]") for k, v in enumerate(value)])
+
+    def name(self, value, where):
+        if not isinstance(value, str) or not value:
+            self.fail(where, f"expected a non-empty name, got {value!r}")
+        return value
+
+    def seq(self, value, where):
+        if not isinstance(value, list):
+            self.fail(where, f"expected a list, got {type(value).__name__}")
+        return value
+
+
+def load_grasp(path: str | Path) -> Grasp:
+    """Load and validate a grasp YAML file (see models/grasps/README.md)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise GraspError(f"{path}: cannot read file: {e.strerror}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark else "YAML"
+        raise GraspError(f"{path}: {where}: invalid YAML ({getattr(e, 'problem', e)})") from None
+    return grasp_from_dict(data, source=str(path))
+
+
+def grasp_from_dict(data, source: str = "<memory>") -> Grasp:
+    """Build a validated `Grasp` from the parsed YAML mapping."""
+    rd = _Reader(source)
+    rd.mapping(
+        data,
+        "",
+        required=("dimension", "friction", "objects", "finger_contacts"),
+        optional=("object_contacts", "object_friction", "zeta", "cone_edges", "patch_radius"),
+    )
+    dim = data["dimension"]
+    if isinstance(dim, bool) or dim not in (2, 3):
+        rd.fail("dimension", f"must be 2 (planar) or 3 (spatial), got {dim!r}")
+    mu = rd.number(data["friction"], "friction", positive=True)
+    mu_o = rd.number(data.get("object_friction", mu), "object_friction", positive=True)
+    cone_edges = data.get("cone_edges", DEFAULT_CONE_EDGES)
+    if isinstance(cone_edges, bool) or not isinstance(cone_edges, int) or cone_edges < 3:
+        rd.fail("cone_edges", f"must be an integer >= 3, got {cone_edges!r}")
+    patch = rd.number(data.get("patch_radius", DEFAULT_PATCH_RADIUS), "patch_radius", nonnegative=True)
+
+    objects, index = [], {}
+    raw_objects = rd.seq(data["objects"], "objects")
+    if not raw_objects:
+        rd.fail("objects", "at least one object is needed")
+    for k, o in enumerate(raw_objects):
+        w = f"objects[{k}]"
+        rd.mapping(o, w, required=("name", "radius", "mass", "position"))
+        name = rd.name(o["name"], f"{w}.name")
+        if name in index:
+            rd.fail(f"{w}.name", f"object {name!r} is listed twice")
+        index[name] = k
+        objects.append(
+            GraspObject(
+                name=name,
+                radius=rd.number(o["radius"], f"{w}.radius", positive=True),
+                mass=rd.number(o["mass"], f"{w}.mass", positive=True),
+                position=rd.vector(o["position"], f"{w}.position", dim),
+            )
+        )
+
+    def object_ref(value, where):
+        nm = rd.name(value, where)
+        if nm not in index:
+            rd.fail(where, f"unknown object {nm!r}")
+        return index[nm]
+
+    fingers, seen_fingers = [], set()
+    for k, f in enumerate(rd.seq(data["finger_contacts"], "finger_contacts")):
+        w = f"finger_contacts[{k}]"
+        if dim == 2:
+            rd.mapping(f, w, required=("finger", "object", "angle_deg"), optional=("friction",))
+            a = math.radians(rd.number(f["angle_deg"], f"{w}.angle_deg"))
+            u = np.array([math.cos(a), math.sin(a)])
+        else:
+            rd.mapping(f, w, required=("finger", "object", "direction"), optional=("friction",))
+            u = rd.vector(f["direction"], f"{w}.direction", 3)
+            norm = np.linalg.norm(u)
+            if norm < 1e-12:
+                rd.fail(f"{w}.direction", "must be a non-zero vector")
+            u = u / norm
+        finger = rd.name(f["finger"], f"{w}.finger")
+        if finger in seen_fingers:
+            rd.fail(f"{w}.finger", f"finger {finger!r} is listed twice (one end-link contact per finger)")
+        seen_fingers.add(finger)
+        fingers.append(
+            FingerContact(
+                finger=finger,
+                object=object_ref(f["object"], f"{w}.object"),
+                direction=u,
+                friction=rd.number(f.get("friction", mu), f"{w}.friction", positive=True),
+            )
+        )
+
+    contacts, seen_pairs = [], set()
+    for k, pair in enumerate(rd.seq(data.get("object_contacts", []) or [], "object_contacts")):
+        w = f"object_contacts[{k}]"
+        if not isinstance(pair, list) or len(pair) != 2:
+            rd.fail(w, f"expected a pair [object, object], got {pair!r}")
+        a, b = object_ref(pair[0], f"{w}[0]"), object_ref(pair[1], f"{w}[1]")
+        if a == b:
+            rd.fail(w, f"an object cannot touch itself ({pair[0]!r})")
+        i, l = min(a, b), max(a, b)
+        if (i, l) in seen_pairs:
+            rd.fail(w, f"pair {pair[0]!r}, {pair[1]!r} is listed twice")
+        seen_pairs.add((i, l))
+        gap = _gap(objects[i], objects[l])
+        tol = TOUCH_RTOL * (objects[i].radius + objects[l].radius)
+        if gap > tol:
+            rd.fail(w, f"objects {pair[0]!r} and {pair[1]!r} do not touch (gap {gap:.6g} m > {tol:.3g} m)")
+        contacts.append(ObjectContact(i=i, l=l, friction=mu_o))
+
+    for i in range(len(objects)):
+        for l in range(i + 1, len(objects)):
+            tol = TOUCH_RTOL * (objects[i].radius + objects[l].radius)
+            gap = _gap(objects[i], objects[l])
+            if gap < -tol:
+                rd.fail(
+                    f"objects[{l}].position",
+                    f"objects {objects[i].name!r} and {objects[l].name!r} overlap by {-gap:.6g} m",
+                )
+
+    zeta = data.get("zeta")
+    if zeta is not None:
+        coords = PLANAR_COORDS if dim == 2 else SPATIAL_COORDS
+        if not isinstance(zeta, list):
+            rd.fail("zeta", f"expected a list like ['obj.x', ...], got {zeta!r}")
+        for k, z in enumerate(zeta):
+            if not isinstance(z, str) or "." not in z:
+                rd.fail(f"zeta[{k}]", f"expected 'object.coordinate', got {z!r}")
+            obj, coord = z.rsplit(".", 1)
+            object_ref(obj, f"zeta[{k}]")
+            if coord not in coords:
+                rd.fail(f"zeta[{k}]", f"unknown coordinate {coord!r} (one of {', '.join(coords)})")
+        if len(set(zeta)) != len(zeta):
+            rd.fail("zeta", "a coordinate is listed twice")
+        zeta = tuple(zeta)
+
+    return Grasp(
+        dimension=dim,
+        objects=tuple(objects),
+        finger_contacts=tuple(fingers),
+        object_contacts=tuple(contacts),
+        zeta=zeta,
+        cone_edges=cone_edges,
+        patch_radius=patch,
+        source=source,
+        object_index=index,
+    )
+
+
+def _gap(a: GraspObject, b: GraspObject) -> float:
+    return float(np.linalg.norm(a.position - b.position) - a.radius - b.radius)

@@ -1,0 +1,77 @@
+"""Rank decisions by SVD with one tolerance relative to the matrix scale."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: A singular value counts when sigma > RANK_RTOL * sigma_max (docs/assumptions.md).
+RANK_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Rank:
+    """rank, and the singular values that decided it.
+
+    sigma_kept: smallest singular value counted in the rank (None for rank 0);
+    sigma_dropped: largest singular value below the tolerance (None if full).
+    A sigma_kept close to the tolerance means a near-singular configuration.
+    """
+
+    rank: int
+    sigma_kept: float | None
+    sigma_dropped: float | None
+    tol: float
+
+
+def numerical_rank(M: np.ndarray) -> Rank:
+    """rank M = #{sigma_i > RANK_RTOL * sigma_max}."""
+    if M.size == 0:
+        return Rank(0, None, None, 0.0)
+    s = np.linalg.svd(M, compute_uv=False)
+    tol = RANK_RTOL * s[0] if s[0] > 0 else 0.0
+    rank = int(np.sum(s > tol)) if s[0] > 0 else 0
+    return Rank(
+        rank=rank,
+        sigma_kept=float(s[rank - 1]) if rank > 0 else None,
+        sigma_dropped=float(s[rank]) if rank < len(s) else None,
+        tol=float(tol),
+    )
+
+
+def null_space(M: np.ndarray) -> np.ndarray:
+    """Orthonormal basis (columns) of Ker M, with the same tolerance."""
+    if M.shape[0] == 0:
+        return np.eye(M.shape[1])
+    _, s, Vt = np.linalg.svd(M)
+    tol = RANK_RTOL * s[0] if s.size and s[0] > 0 else 0.0
+    rank = int(np.sum(s > tol)) if s.size and s[0] > 0 else 0
+    return Vt[rank:].T.copy()
+
+
+def numerical_ranks(*matrices: np.ndarray) -> list[Rank]:
+    """numerical_rank of several matrices with one batched SVD (zero padding
+    adds only zero singular values, which are ignored)."""
+    if any(M.size == 0 for M in matrices):
+        return [numerical_rank(M) for M in matrices]
+    R = max(M.shape[0] for M in matrices)
+    C = max(M.shape[1] for M in matrices)
+    stack = np.zeros((len(matrices), R, C))
+    for k, M in enumerate(matrices):
+        stack[k, : M.shape[0], : M.shape[1]] = M
+    S = np.linalg.svd(stack, compute_uv=False)
+    out = []
+    for k, M in enumerate(matrices):
+        s = S[k, : min(M.shape)]
+        tol = RANK_RTOL * s[0] if s[0] > 0 else 0.0
+        rank = int(np.count_nonzero(s > tol)) if s[0] > 0 else 0
+        out.append(
+            Rank(
+                rank=rank,
+                sigma_kept=float(s[rank - 1]) if rank > 0 else None,
+                sigma_dropped=float(s[rank]) if rank < len(s) else None,
+                tol=float(tol),
+            )
+        )
+    return out

@@ -1,0 +1,138 @@
+"""One call from a grasp to its report: sizes and ranks of D_B and [-D_L D_B],
+I_M, I_I, I_IO (eqs. 4, 14, 15) and Conditions 1-3 (eqs. 7, 12, 21)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .cones import contact_cones
+from .constraints import ConstraintMatrices, constraint_matrices, object_inertia
+from .forces import Condition3, Condition3Problem, condition_3
+from .grasp import Grasp
+from .motion import Motion, motion
+from .rank import Rank, numerical_rank, numerical_ranks
+
+
+@dataclass(frozen=True)
+class Report:
+    grasp: Grasp
+    matrices: ConstraintMatrices
+    M_B: np.ndarray
+    rank_D_B: Rank
+    rank_DL_DB: Rank
+    rank_D_O: Rank
+    motion: Motion
+    condition_3_result: Condition3 | None  # None when Condition 2 fails
+
+    @property
+    def size_D_B(self) -> tuple[int, int]:
+        return self.matrices.D_B.shape
+
+    @property
+    def size_DL_DB(self) -> tuple[int, int]:
+        return self.matrices.DL_DB.shape
+
+    @property
+    def I_M(self) -> int:
+        """Eq. 4: 4n + 6m - rank[-D_L D_B] (spatial; 2n + 3m planar)."""
+        return self.size_DL_DB[1] - self.rank_DL_DB.rank
+
+    @property
+    def I_I(self) -> int:
+        """Eq. 14: rows of D_B - rank D_B."""
+        return self.size_D_B[0] - self.rank_D_B.rank
+
+    @property
+    def I_IO(self) -> int:
+        """Eq. 15: rows of D_O - rank D_O."""
+        return self.matrices.D_O.shape[0] - self.rank_D_O.rank
+
+    @property
+    def condition_1(self) -> bool:
+        return self.motion.condition_1
+
+    @property
+    def condition_2(self) -> bool:
+        """Eq. 12: rank D_O = 4r (2r planar)."""
+        return self.I_IO == 0
+
+    @property
+    def condition_3(self) -> bool | None:
+        return None if self.condition_3_result is None else self.condition_3_result.satisfied
+
+    def to_dict(self) -> dict:
+        c3 = self.condition_3_result
+
+        def rank_info(r: Rank):
+            return {"sigma_kept": r.sigma_kept, "sigma_dropped": r.sigma_dropped}
+
+        return {
+            "file": self.grasp.source,
+            "dimension": self.grasp.dimension,
+            "m": self.grasp.m,
+            "n": self.grasp.n,
+            "r": self.grasp.r,
+            "size_D_B": list(self.size_D_B),
+            "rank_D_B": self.rank_D_B.rank,
+            "size_DL_DB": list(self.size_DL_DB),
+            "rank_DL_DB": self.rank_DL_DB.rank,
+            "rank_D_O": self.rank_D_O.rank,
+            "I_M": self.I_M,
+            "I_I": self.I_I,
+            "I_IO": self.I_IO,
+            "condition_1": self.condition_1,
+            "condition_2": self.condition_2,
+            "condition_3": self.condition_3,
+            "margin": None if c3 is None else c3.margin,
+            "lp_z_min": None if c3 is None else _min_z(c3),
+            "lp_unbounded": None if c3 is None else c3.unbounded,
+            "infeasible_directions": None
+            if c3 is None
+            else [f"{'+' if d.sign > 0 else '-'}{self.motion.zeta[d.k]}" for d in c3.directions if not d.feasible],
+            "zeta": list(self.motion.zeta),
+            "sigma": {
+                "D_B": rank_info(self.rank_D_B),
+                "DL_DB": rank_info(self.rank_DL_DB),
+                "D_O": rank_info(self.rank_D_O),
+                "L": rank_info(self.motion.rank_L),
+            },
+        }
+
+
+def _min_z(c3: Condition3):
+    zs = [d.z for d in c3.directions if d.feasible]
+    return float(min(zs)) if zs and len(zs) == len(c3.directions) else None
+
+
+def analyze(grasp: Grasp) -> Report:
+    """Full analysis of one grasp at its configuration (at rest)."""
+    cm = constraint_matrices(grasp)
+    rank_DL_DB, rank_D_O, rank_D_B = numerical_ranks(cm.DL_DB, cm.D_O, cm.D_B)
+    I_M = cm.DL_DB.shape[1] - rank_DL_DB.rank
+    mo = motion(grasp, cm, I_M)
+    M_B = object_inertia(grasp)
+    rank_D_O_full = rank_D_O.rank == cm.D_O.shape[0]
+    c3 = None
+    if rank_D_O_full:
+        problem = Condition3Problem(cm.D_LB, cm.D_O, M_B, mo.B, contact_cones(grasp), grasp.n)
+        c3 = condition_3(problem)
+    return Report(
+        grasp=grasp,
+        matrices=cm,
+        M_B=M_B,
+        rank_D_B=rank_D_B,
+        rank_DL_DB=rank_DL_DB,
+        rank_D_O=rank_D_O,
+        motion=mo,
+        condition_3_result=c3,
+    )
+
+
+def condition_3_problem(grasp: Grasp) -> Condition3Problem:
+    """The eq. 21 data for a grasp (for the direct form and experiments)."""
+    cm = constraint_matrices(grasp)
+    I_M = cm.DL_DB.shape[1] - numerical_rank(cm.DL_DB).rank
+    mo = motion(grasp, cm, I_M)
+    return Condition3Problem(cm.D_LB, cm.D_O, object_inertia(grasp), mo.B, contact_cones(grasp), grasp.n)

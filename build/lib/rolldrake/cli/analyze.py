@@ -1,0 +1,67 @@
+"""`rolldrake analyze`: the Table I row and Conditions 1-3 of grasp files."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from ..analysis.grasp import GraspError
+from . import EXIT_BAD_INPUT
+
+TABLE_COLUMNS = (
+    ("size D_B", lambda d: "x".join(map(str, d["size_D_B"]))),
+    ("rank D_B", lambda d: d["rank_D_B"]),
+    ("size [-D_L D_B]", lambda d: "x".join(map(str, d["size_DL_DB"]))),
+    ("rank [-D_L D_B]", lambda d: d["rank_DL_DB"]),
+    ("I_M", lambda d: d["I_M"]),
+    ("I_I", lambda d: d["I_I"]),
+    ("I_IO", lambda d: d["I_IO"]),
+    ("Cond.1", lambda d: _mark(d["condition_1"])),
+    ("Cond.2", lambda d: _mark(d["condition_2"])),
+    ("Cond.3", lambda d: _mark(d["condition_3"])),
+    ("margin", lambda d: f"{d['margin']:.3f}" if d["margin"] is not None else "-"),
+)
+
+
+def _mark(v) -> str:
+    return "-" if v is None else ("yes" if v else "no")
+
+
+def format_table(rows: list[dict], label=lambda d: d["file"]) -> str:
+    """Table I layout: one row per grasp."""
+    head = ["grasp"] + [c for c, _ in TABLE_COLUMNS]
+    body = [[str(label(d))] + [str(f(d)) for _, f in TABLE_COLUMNS] for d in rows]
+    widths = [max(len(r[k]) for r in [head] + body) for k in range(len(head))]
+    line = lambda r: "  ".join(x.ljust(w) if k == 0 else x.rjust(w) for k, (x, w) in enumerate(zip(r, widths)))
+    return "\n".join([line(head), "  ".join("-" * w for w in widths)] + [line(r) for r in body])
+
+
+def cmd_analyze(args) -> int:
+    from ..analysis import analyze, load_grasp
+
+    status, rows = 0, []
+    for path in args.files:
+        try:
+            d = analyze(load_grasp(path)).to_dict()
+        except GraspError as e:
+            print(f"error: {e}", file=sys.stderr)
+            status = EXIT_BAD_INPUT
+            continue
+        if args.json:
+            print(json.dumps(d), flush=True)
+        else:
+            rows.append(d)
+    if rows:
+        print(format_table(rows))
+        for d in rows:
+            if d["infeasible_directions"]:
+                print(f"{d['file']}: Condition 3 fails for zeta-ddot = {', '.join(d['infeasible_directions'])}")
+    return status
+
+
+def register(sub) -> None:
+    p = sub.add_parser("analyze", help="dimensions and Conditions 1-3 of grasp files")
+    p.add_argument("files", nargs="+", metavar="FILE")
+    p.add_argument("--json", action="store_true", help="one JSON object per line per file")
+    p.set_defaults(func=cmd_analyze)

@@ -1,0 +1,170 @@
+"""`rolldrake track` and `rolldrake diagram`."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+from ..analysis.grasp import GraspError
+from . import EXIT_BAD_INPUT
+
+EXIT_INTERRUPTED = 130
+
+
+def register(sub) -> None:
+    p = sub.add_parser("track", help="simulate a tracking run in Drake (default: the Fig. 6 run)")
+    p.add_argument("--scenario", help="scenario YAML (default: the Fig. 6 run, models/scenarios/fig6.yaml)")
+    p.add_argument("--grasp", help="grasp YAML to simulate instead of the scenario's (a hand is generated for it unless --hand)")
+    p.add_argument("--hand", help="SDF hand file (fingers named as in the grasp)")
+    p.add_argument("--joints", type=int, help="joints per finger of a generated hand (default 2)")
+    p.add_argument("--move", action="append", default=[], metavar="NAME=DELTA",
+                   help="move zeta component NAME by DELTA (m or rad) over the first second; repeatable")  # fmt: skip
+    p.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's)")
+    p.add_argument("--contact", choices=("point", "hydroelastic"), help="override the scenario's contact model")
+    p.add_argument("--force", action="store_true", help="simulate a grasp that fails Condition 1 or 3")
+    p.add_argument("--out", default="out/track", help="output directory (default: out/track)")
+    p.add_argument("--meshcat", action="store_true", help="keep the Meshcat server open after the run")
+    p.set_defaults(func=cmd_track)
+    d = sub.add_parser("diagram", help="write the block diagram as .dot and .svg")
+    d.add_argument("--scenario")
+    d.add_argument("--grasp")
+    d.add_argument("--out", default="diagrams", help="output directory (default: diagrams)")
+    d.set_defaults(func=cmd_diagram)
+
+
+def scenario_from_args(args):
+    """The scenario of the command line: --scenario (the Fig. 6 run by
+    default), or Scenario()'s plain defaults for --grasp alone, then the flags."""
+    from ..simulation.scenario import Move, Scenario, ScenarioError, load_scenario, validate
+
+    if args.grasp and not args.scenario:
+        sc = Scenario(grasp=args.grasp)
+        sc.source = "<command line>"
+        if args.contact:
+            sc.plant.contact_model = args.contact
+    else:
+        sc = load_scenario(args.scenario, args.contact)
+        if args.grasp:
+            sc.grasp, sc.hand = args.grasp, ""
+    if args.hand:
+        sc.hand = args.hand
+    if args.joints is not None:
+        sc.generated_hand.joints = args.joints
+    if args.move:
+        sc.moves = []
+    for text in args.move:
+        name, eq, value = text.partition("=")
+        try:
+            delta = float(value)
+        except ValueError:
+            delta = math.nan
+        if not eq or not name or not math.isfinite(delta):
+            raise ScenarioError(f"--move: expected NAME=DELTA with a finite number, got {text!r}")
+        sc.moves.append(Move(zeta=name.strip(), delta=delta, start=0.0, end=1.0))
+    if args.duration is not None:
+        sc.duration = args.duration
+    if args.move or args.duration is not None or args.joints is not None:
+        validate(sc)
+    return sc
+
+
+def cmd_track(args) -> int:
+    from ..simulation.scenario import ScenarioError
+    from ..simulation.tracking import make_tracking_diagram, simulate_tracking, write_outputs
+
+    out = Path(args.out)
+    try:
+        sc = scenario_from_args(args)
+        if args.move:
+            _check_move_names(sc, args)
+        from pydrake.geometry import Meshcat
+
+        meshcat = Meshcat()
+        if args.meshcat:
+            print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
+        ts = make_tracking_diagram(sc, meshcat, force=args.force)
+        result = simulate_tracking(ts, sc)
+        write_outputs(ts, sc, result, out, meshcat)
+    except (ScenarioError, GraspError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as e:
+        print(f"error: {args.out}: cannot write the outputs ({e.strerror})", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    s = result.summary
+    err = ", ".join(f"{k} {v:+.2e}" for k, v in s["final_error"].items())
+    print(f"{s['contact_model']} contact: t = {s['t_end']:.3f} s, final error {err}")
+    slip = f"{s['max_slip_speed']:.2e} m/s" if s["max_slip_speed"] is not None else "-"
+    fmin = f"{s['min_normal_force']:.2f} N" if s["min_normal_force"] is not None else "-"
+    print(f"max slip speed {slip}, min normal force {fmin}, realtime factor {s['realtime_factor']:.2f}; "
+          f"wrote {out}/log.npz, summary.json, tracking.png, replay.html")  # fmt: skip
+    if result.failure:
+        print(f"FAILED: {result.failure} (logs up to then are in {out})", file=sys.stderr)
+        return EXIT_INTERRUPTED if result.failure.startswith("interrupted") else 1
+    if args.meshcat and sys.stdin.isatty():
+        input("Meshcat is open (replay with its Animation controls); press Enter to quit. ")
+    return 0
+
+
+def _check_move_names(sc, args) -> None:
+    """Each --move names a zeta component of the grasp (one line otherwise)."""
+    from ..simulation.builders import load_run_grasp
+    from ..simulation.scenario import ScenarioError
+
+    zeta = load_run_grasp(sc, args.force)[1].motion.zeta
+    for text, mv in zip(args.move, sc.moves):
+        if mv.zeta not in zeta:
+            raise ScenarioError(f"--move {text}: unknown zeta component {mv.zeta!r} (valid: {', '.join(zeta)})")
+
+
+def diagram_dot(sc) -> str:
+    """The tracking diagram in Graphviz (one level deep), normalized so that
+    the text depends only on the diagram's structure: Drake names nodes by
+    system ids, which depend on what the process built before."""
+    from pydrake.geometry import Meshcat
+
+    from ..simulation.tracking import make_tracking_diagram
+
+    ts = make_tracking_diagram(sc, Meshcat(), force=True)
+    return normalize_dot(ts.diagram.GetGraphvizString(max_depth=1))
+
+
+def normalize_dot(dot: str) -> str:
+    """Renumber ids (digraph _N, clusterN, sN) by first appearance; sort edges."""
+    import re
+
+    ids = {}
+
+    def renumber(m):
+        return m.group(1) + ids.setdefault(m.group(2), str(len(ids)))
+
+    dot = re.sub(r"\b(digraph _|cluster|s)(\d+)(?=[a-z:\s\[{]|$)", renumber, dot, flags=re.M)
+    lines = dot.splitlines()
+    edges = sorted(ln for ln in lines if "->" in ln)
+    out, it = [], iter(edges)
+    for ln in lines:
+        out.append(next(it) if "->" in ln else ln)
+    return "\n".join(out) + "\n"
+
+
+def cmd_diagram(args) -> int:
+    import subprocess
+
+    from ..simulation.scenario import ScenarioError
+
+    try:
+        args.hand = args.joints = args.duration = args.contact = None
+        args.move = []
+        sc = scenario_from_args(args)
+        dot = diagram_dot(sc)
+    except (ScenarioError, GraspError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "tracking.dot").write_text(dot)
+    svg = subprocess.run(["dot", "-Tsvg"], input=dot, capture_output=True, text=True, check=True).stdout
+    (out / "tracking.svg").write_text(svg)
+    print(f"wrote {out / 'tracking.dot'} and {out / 'tracking.svg'}")
+    return 0

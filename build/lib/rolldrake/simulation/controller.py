@@ -1,0 +1,181 @@
+"""The object-motion controller of eqs. 25-26 as a LeafSystem, for any planar
+grasp and fingers of any number of joints, with the internal-force command
+f_int = N_B k_B chosen by a QP (MathematicalProgram).
+
+    tau = J_F^T (B^T D_LB^T)^+ F + J_F^T N_B k_B                       (25)
+    F   = Mbar_B (zeta_dd_d - K_V dzeta_dot - K_P dzeta) + hbar_B     (26)
+
+(eq. 26 prints K_V delta_zeta; the damping acts on delta_zeta_dot). For a
+redundant finger J_F^-1 becomes the dynamically consistent inverse and a
+self-motion term acts in the null space of J_F^T (`kernels.eq26`, `eq25`).
+M, C v and tau_g come from the plant; the arithmetic is compiled
+(`kernels.py`) and defined densely by `reference.py`.
+
+Each control step (every control_period, held) first updates the squeeze when
+it is due (every internal_force.period), then computes the torque with it.
+Per-run data (squeeze, held torque, starting posture, QP failures) is the
+Context's discrete state; the system keeps only scratch (a plant context, the
+QP program) that is rewritten before each use.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.solvers import ClarabelSolver, MathematicalProgram
+from pydrake.systems.framework import LeafSystem
+
+from .hand import Hand
+from .kernels import contact_components, eq25_tau, eq26, qp_constraints
+from .scenario import InternalForce, SelfMotion
+
+
+class RollingController(LeafSystem):
+    """Inputs `plant_state`, `geometry` (from ZetaEstimator), `zeta_desired`
+    ([zeta_d, zeta_d_dot, zeta_d_ddot]); outputs `tau` (actuator order) and
+    `internal_force` ((normal, tangential) per finger contact)."""
+
+    def __init__(self, plant, hand: Hand, grasp, kp, kv, internal_force: InternalForce,
+                 self_motion: SelfMotion | None = None, control_period: float = 0.0):  # fmt: skip
+        super().__init__()
+        self._plant = plant
+        self._ctx = plant.CreateDefaultContext()  # scratch for M, C v, tau_g
+        self._kp, self._kv = np.asarray(kp, float), np.asarray(kv, float)
+        self._I_M = len(kp)
+        self._n = len(hand.fingers)
+        self._nq = plant.num_positions()
+        self._fq, self._fv, self._ov, self._start = hand.finger_q, hand.finger_v, hand.object_v, hand.start
+        self._fobj = np.array([fc.object for fc in grasp.finger_contacts], np.int64)
+        self._R_f = np.array([grasp.objects[i].radius for i in self._fobj])
+        self._nu = plant.num_actuators()
+        self._force = internal_force
+        sm = self_motion or SelfMotion()
+        self._kp_self, self._kv_self = float(sm.kp), float(sm.kv)
+        self._mu = np.array([fc.friction for fc in grasp.finger_contacts])
+        self._mu_O = np.array([oc.friction for oc in grasp.object_contacts])
+        order = {int(v): a for a, v in enumerate(hand.actuated_v)}
+        self._act_of_fv = np.array([order[int(v)] for v in self._fv], np.int64)
+        self.state_input = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
+        self.geometry_input = self.DeclareAbstractInputPort("geometry", AbstractValue.Make(None))
+        self.desired_input = self.DeclareVectorInputPort("zeta_desired", 3 * self._I_M)
+        self._f_int = self.DeclareDiscreteState(2 * self._n)
+        self._theta_0 = self.DeclareDiscreteState(self._fq.size)
+        self._qp_failures = self.DeclareDiscreteState(1)
+        self._sampled = control_period > 0
+        self._control_period = control_period
+        # the QP runs every qp_every-th control step (its period is a multiple
+        # of control_period), or as an event of its own when eq. 25 is not sampled
+        self._qp_every = 0
+        if self._sampled:
+            self._tau = self.DeclareDiscreteState(self._nu)
+            self.DeclarePeriodicDiscreteUpdateEvent(control_period, 0.0, self._step)
+            self.tau_output = self.DeclareStateOutputPort("tau", self._tau)
+            self._qp_every = max(1, round(internal_force.period / control_period))
+        else:
+            self.tau_output = self.DeclareVectorOutputPort("tau", self._nu, self._calc_tau)
+            if internal_force.mode == "qp":
+                self.DeclarePeriodicDiscreteUpdateEvent(internal_force.period, 0.0, self._step)
+        self.internal_force_output = self.DeclareStateOutputPort("internal_force", self._f_int)
+        # initialization: the starting posture, the first squeeze, then the first tau that uses it
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        self._qp, self._qp_solver = None, ClarabelSolver()
+
+    # --- eq. 25-26 -------------------------------------------------------
+    def _dynamics(self, x):
+        """M, C v and tau_g of the plant at state x."""
+        plant, ctx = self._plant, self._ctx
+        plant.SetPositionsAndVelocities(ctx, x)
+        return plant.CalcMassMatrix(ctx), plant.CalcBiasTerm(ctx), plant.CalcGravityGeneralizedForces(ctx)
+
+    def _eq26_args(self, x, geom, desired):
+        g = geom
+        return (
+            *self._dynamics(x), self._fv, self._ov, self._start, g.contact_W, g.o, g.pad_origin, g.theta_dot, g.pdot_B,
+            g.pad_dir, g.D_LB, g.B, g.zeta, g.zeta_dot, self._R_f, self._fobj, desired, self._kp, self._kv,
+        )  # fmt: skip
+
+    def terms(self, x, geom, desired):
+        """What eq. 25 needs at state x: (Jc, JbarT, W, F, (M_B, h_B)), see `kernels.eq26`."""
+        Jc, JbarT, W, F, M_B, h_B = eq26(*self._eq26_args(x, geom, desired))
+        return Jc, JbarT, W, F, (M_B, h_B)
+
+    def _torque(self, x, geom, desired, f_local, theta_0, args=None):
+        args = self._eq26_args(x, geom, desired) if args is None else args
+        M, Cv, tau_g = args[:3]
+        return eq25_tau(M, Cv, tau_g, x[: self._nq], self._fq, *args[3:], f_local, geom.u, theta_0,
+                        self._kp_self, self._kv_self, self._act_of_fv, self._nu)  # fmt: skip
+
+    def _calc_tau(self, context, output):
+        output.SetFromVector(self.tau(context))
+
+    def tau(self, context) -> np.ndarray:
+        """Eq. 25 for the current inputs and state, in actuator order (one compiled call)."""
+        return self._torque(
+            self.state_input.Eval(context), self.geometry_input.Eval(context), self.desired_input.Eval(context),
+            context.get_discrete_state(self._f_int).value(), context.get_discrete_state(self._theta_0).value(),
+        )  # fmt: skip
+
+    def _initialize(self, context, discrete_state):
+        x = self.state_input.Eval(context)
+        theta_0 = x[self._fq].copy()
+        discrete_state.set_value(self._theta_0, theta_0)
+        self._update(context, discrete_state, theta_0, qp_due=True)
+
+    def _step(self, context, discrete_state):
+        self._update(context, discrete_state, context.get_discrete_state(self._theta_0).value(), self._qp_due(context))
+
+    def _update(self, context, discrete_state, theta_0, qp_due: bool):
+        """A control step: when the squeeze is due the QP picks it on this
+        step's inputs, then the sampled torque uses it."""
+        x, geom, desired = self.state_input.Eval(context), self.geometry_input.Eval(context), self.desired_input.Eval(context)
+        args = self._eq26_args(x, geom, desired)
+        local = context.get_discrete_state(self._f_int).value()
+        if self._force.mode == "qp" and qp_due:
+            new = self._qp_solve(args, geom)
+            if new is None:
+                failures = context.get_discrete_state(self._qp_failures).value()
+                discrete_state.set_value(self._qp_failures, failures + 1.0)
+            else:
+                discrete_state.set_value(self._f_int, new)
+                new.flags.writeable = False  # as the state's own value(): one compiled signature
+                local = new
+        if self._sampled:
+            theta_0 = np.asarray(theta_0)
+            theta_0.flags.writeable = False
+            discrete_state.set_value(self._tau, self._torque(x, geom, desired, local, theta_0, args))
+
+    def _qp_due(self, context) -> bool:
+        if self._qp_every <= 1:  # QP event of its own, or every control step
+            return True
+        return round(context.get_time() / self._control_period) % self._qp_every == 0
+
+    def qp_failures(self, context) -> int:
+        """How many times the squeeze QP found no solution (the last squeeze was kept)."""
+        return int(context.get_discrete_state(self._qp_failures).value()[0])
+
+    # --- internal-force command --------------------------------------------
+    def internal_force_qp(self, x, geom, desired):
+        """Smallest N_B k_B such that f_CB = f_0 + N_B k_B and the eq. 11 force
+        between objects all have normal component >= min_normal and lie in
+        the cone of friction friction_margin * mu. Returns local components
+        (normal, tangential) per finger contact, or None if infeasible."""
+        return self._qp_solve(self._eq26_args(x, geom, desired), geom)
+
+    def _qp_solve(self, args, geom):
+        f = self._force
+        rows, lows, N, f_0 = qp_constraints(*args, geom.D_O, geom.u, geom.n_O, self._mu, self._mu_O, f.min_normal, f.friction_margin)
+        if N.shape[1] == 0:  # no internal force (I_I = 0): f_0 alone
+            return np.zeros(2 * self._n) if np.all(lows <= 1e-9) else None
+        if self._qp is None:  # min |k|^2 s.t. rows k >= lows; built once, coefficients updated
+            prog = MathematicalProgram()
+            k = prog.NewContinuousVariables(N.shape[1], "k")
+            binding = prog.AddLinearConstraint(rows, lows, np.full(len(lows), np.inf), k)
+            prog.AddQuadraticCost(2.0 * np.eye(N.shape[1]), np.zeros(N.shape[1]), k, is_convex=True)
+            self._qp = (prog, binding, np.full(len(lows), np.inf))
+        prog, binding, upper = self._qp
+        binding.evaluator().UpdateCoefficients(rows, lows, upper)
+        result = self._qp_solver.Solve(prog)
+        if not result.is_success():
+            return None
+        return contact_components(N @ result.get_x_val(), geom.u)
+

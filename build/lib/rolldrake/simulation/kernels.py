@@ -1,0 +1,321 @@
+"""The control loop's arithmetic, compiled with numba, for any planar grasp:
+m discs, n fingers, any number of revolute joints per finger.
+
+`reference.py` defines the same quantities densely in numpy from the plant's
+own kinematics and dynamics; tests/test_kernels.py shows that both agree.
+Fingers are stored finger by finger in flat arrays: finger j's joints are
+k = start[j] .. start[j + 1] - 1 (joint origins o[k], rates theta_dot[k]).
+
+A planar chain: finger j's first joint frame F_1 sits at base[j] = (x, y,
+angle) in the world; joint k turns by q_k about z; links[k] = (x, y, angle)
+is the fixed planar transform from joint k's moving frame to the next joint's
+frame (for the last joint: to the distal link's frame). The distal link's x
+axis runs along the pad, its +y is the pad's outward normal (docs/assumptions.md).
+
+All kernels use numpy's error model: a singular matrix gives NaN, which the
+run's divergence check reports, never an exception.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .contact_map import object_contact_map
+from .smallmat import matmul, matvec, null_space, row_solve, solve, tmatmul, tmatvec
+
+
+@njit(cache=True, error_model="numpy")
+def grasp_geometry(q, v, obj_q, obj_v, fq, fv, start, base, links, fobj, R, pi, pl, zeta_idx):
+    """The planar grasp at state (q, v) (the zeta estimator's output).
+
+    Finger j's pad (distal x axis at angle psi_j) touches disc i = fobj[j] at
+    P_j = c_i + R_i u_j, u_j = -(pad normal): the foot of the perpendicular
+    from the centre to the pad line. Discs i, l touch on their line of centres,
+    n_O from l into i. D_LB and D_O are eq. 3's planar blocks
+    [[1, 0, -r_y], [0, 1, r_x]]; B solves eq. 6 with E_L = 0:
+    [D_O; E_B] B = [0; I] (square under Condition 2)."""
+    n, m, r = fobj.size, R.size, pi.size
+    I_M = zeta_idx.size
+    p_B, pdot_B = q[obj_q], v[obj_v]
+    o = np.empty((fq.size, 2))
+    u, P, O, pad_dir = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
+    pad_s = np.empty(n)
+    D_LB = np.zeros((2 * n, 3 * m))
+    for j in range(n):
+        x, y, th = base[j, 0], base[j, 1], base[j, 2]
+        for k in range(start[j], start[j + 1]):
+            o[k, 0], o[k, 1] = x, y
+            th += q[fq[k]]
+            c, s = np.cos(th), np.sin(th)
+            x, y = x + c * links[k, 0] - s * links[k, 1], y + s * links[k, 0] + c * links[k, 1]
+            th += links[k, 2]
+        O[j, 0], O[j, 1] = x, y
+        ex, ey = np.cos(th), np.sin(th)
+        pad_dir[j, 0], pad_dir[j, 1] = ex, ey
+        u[j, 0], u[j, 1] = ey, -ex
+        i = fobj[j]
+        rx, ry = R[i] * ey, -R[i] * ex
+        P[j, 0], P[j, 1] = p_B[3 * i] + rx, p_B[3 * i + 1] + ry
+        pad_s[j] = (P[j, 0] - x) * ex + (P[j, 1] - y) * ey
+        D_LB[2 * j, 3 * i], D_LB[2 * j, 3 * i + 2] = 1.0, -ry
+        D_LB[2 * j + 1, 3 * i + 1], D_LB[2 * j + 1, 3 * i + 2] = 1.0, rx
+    S = np.zeros((2 * r + I_M, 3 * m))
+    n_O = np.empty((r, 2))
+    for t in range(r):
+        i, l = pi[t], pl[t]
+        dx, dy = p_B[3 * i] - p_B[3 * l], p_B[3 * i + 1] - p_B[3 * l + 1]
+        d = np.sqrt(dx * dx + dy * dy)
+        nx, ny = dx / d, dy / d
+        n_O[t, 0], n_O[t, 1] = nx, ny
+        # object i sees the contact at r_i = -R_i n_O, object l at r_l = +R_l n_O; the l block is negated
+        S[2 * t, 3 * i], S[2 * t, 3 * i + 2] = 1.0, R[i] * ny
+        S[2 * t + 1, 3 * i + 1], S[2 * t + 1, 3 * i + 2] = 1.0, -R[i] * nx
+        S[2 * t, 3 * l], S[2 * t, 3 * l + 2] = -1.0, R[l] * ny
+        S[2 * t + 1, 3 * l + 1], S[2 * t + 1, 3 * l + 2] = -1.0, -R[l] * nx
+    rhs = np.zeros((2 * r + I_M, I_M))
+    for k in range(I_M):
+        S[2 * r + k, zeta_idx[k]] = 1.0
+        rhs[2 * r + k, k] = 1.0
+    B = solve(S, rhs)
+    D_O = S[: 2 * r].copy()
+    return p_B, pdot_B, v[fv], u, P, o, O, pad_dir, pad_s, n_O, D_LB, D_O, B, p_B[zeta_idx], pdot_B[zeta_idx]
+
+
+@njit(cache=True, error_model="numpy")
+def eq26(M, Cv, tau_g, fv, ov, start, P, o, O, theta_dot, pdot_B, pad_dir, D_LB, B, zeta, zeta_dot, R_f, fobj, desired, kp, kv):
+    """Eq. 26 for fingers with any number of joints s_j >= 2.
+
+    Per finger, J_j = [z x (P_j - o_k)]_k (2 x s_j, the contact material
+    point's Jacobian; J_F = diag J_j, eq. 23), M_j its block of the plant's M,
+    Lambda_j = (J_j M_j^-1 J_j^T)^-1 and Jbar_j^T = Lambda_j J_j M_j^-1 (the
+    dynamically consistent inverse). With s_j = 2 these are J_j^-T M_j J_j^-1
+    and J_j^-T, the paper's terms:
+      Mbar_B = B^T M_B B + sum_j (D_LB B)_j^T Lambda_j (D_LB B)_j
+      hbar_B = B^T h_B + sum_j (D_LB B)_j^T (Lambda_j a_j + Jbar_j^T h_Fj)
+    with a_j = D_LB_dot p_B_dot - J_F_dot theta_dot as total time derivatives
+    (J_F is taken at the contact point, which moves relative to the link at
+    Delta: s_dot along the pad):
+      a_j = w_s R omega_i e^perp + sum_{k<s} w_k^2 (o_k+1 - o_k) + w_s^2 (P - o_s) - w_s z x Delta,
+    w_k the absolute rate of link k. h = C v - tau_g from the plant.
+    Returns (Jc, JbarT, W, F, M_B, h_B); Jc and JbarT hold J_j and Jbar_j^T
+    side by side (2 x total joints), W = B^T D_LB^T."""
+    n, I_M, nB = P.shape[0], B.shape[1], ov.size
+    nF = fv.size
+    h = Cv - tau_g
+    M_B, h_B = np.empty((nB, nB)), h[ov]
+    for a in range(nB):
+        for b in range(nB):
+            M_B[a, b] = M[ov[a], ov[b]]
+    DB = matmul(D_LB, B)
+    Jc, JbarT = np.empty((2, nF)), np.empty((2, nF))
+    Mbar = tmatmul(B, matmul(M_B, B))
+    hbar = tmatvec(B, h_B)
+    for j in range(n):
+        k0, k1 = start[j], start[j + 1]
+        s = k1 - k0
+        Mj, JjT = np.empty((s, s)), np.empty((s, 2))
+        for a in range(s):
+            for b in range(s):
+                Mj[a, b] = M[fv[k0 + a], fv[k0 + b]]
+            JjT[a, 0], JjT[a, 1] = -(P[j, 1] - o[k0 + a, 1]), P[j, 0] - o[k0 + a, 0]
+            Jc[0, k0 + a], Jc[1, k0 + a] = JjT[a, 0], JjT[a, 1]
+        X = solve(Mj, JjT)  # M_j^-1 J_j^T
+        A = tmatmul(JjT, X)  # J_j M_j^-1 J_j^T
+        Lam = solve(A, np.eye(2))
+        XT = X.T.copy()
+        JbT = matmul(Lam, XT)  # Jbar_j^T = Lambda_j (M_j^-1 J_j^T)^T
+        for a in range(s):
+            JbarT[0, k0 + a], JbarT[1, k0 + a] = JbT[0, a], JbT[1, a]
+        # a_j: absolute link rates, the joint-origin and distal-origin velocities, s_dot
+        w, vx, vy = 0.0, 0.0, 0.0  # w_k; velocity of joint origin k
+        ax, ay = 0.0, 0.0
+        for k in range(k0, k1):
+            w += theta_dot[k]
+            if k + 1 < k1:
+                dx, dy = o[k + 1, 0] - o[k, 0], o[k + 1, 1] - o[k, 1]
+                vx, vy = vx - w * dy, vy + w * dx
+                ax, ay = ax + w * w * dx, ay + w * w * dy
+        ks = k1 - 1
+        i = fobj[j]
+        ex, ey = pad_dir[j, 0], pad_dir[j, 1]
+        px, py = -ey, ex  # e(psi)^perp, the pad normal
+        # velocity of the contact point relative to the distal link: the disc's
+        # point P = c + R u moves at c_dot + R w e (u_dot = w e), the link's
+        # material point there at v_O + w z x (P - O): along the pad this is
+        # s_dot, across it the rate of penetration (zero under eq. 23)
+        vOx, vOy = vx - w * (O[j, 1] - o[ks, 1]), vy + w * (O[j, 0] - o[ks, 0])
+        rx, ry = P[j, 0] - O[j, 0], P[j, 1] - O[j, 1]
+        dx = pdot_B[3 * i] + R_f[j] * w * ex - vOx + w * ry
+        dy = pdot_B[3 * i + 1] + R_f[j] * w * ey - vOy - w * rx
+        # a_j = omega_i R w e^perp + sum_k<s w_k^2 d_k + w^2 (P - o_s) - w z x Delta
+        ax += w * R_f[j] * pdot_B[3 * i + 2] * px + w * dy + w * w * (P[j, 0] - o[ks, 0])
+        ay += w * R_f[j] * pdot_B[3 * i + 2] * py - w * dx + w * w * (P[j, 1] - o[ks, 1])
+        # y_j = Lambda_j a_j + Jbar_j^T h_Fj
+        y0 = Lam[0, 0] * ax + Lam[0, 1] * ay
+        y1 = Lam[1, 0] * ax + Lam[1, 1] * ay
+        for a in range(s):
+            y0 += JbT[0, a] * h[fv[k0 + a]]
+            y1 += JbT[1, a] * h[fv[k0 + a]]
+        for c in range(I_M):
+            d0, d1 = DB[2 * j, c], DB[2 * j + 1, c]
+            hbar[c] += d0 * y0 + d1 * y1
+            l0 = Lam[0, 0] * d0 + Lam[0, 1] * d1
+            l1 = Lam[1, 0] * d0 + Lam[1, 1] * d1
+            for c2 in range(I_M):
+                Mbar[c2, c] += DB[2 * j, c2] * l0 + DB[2 * j + 1, c2] * l1
+    e = np.empty(I_M)
+    for c in range(I_M):
+        e[c] = desired[2 * I_M + c] - kv[c] * (zeta_dot[c] - desired[I_M + c]) - kp[c] * (zeta[c] - desired[c])
+    F = matvec(Mbar, e) + hbar
+    return Jc, JbarT, DB.T.copy(), F, M_B, h_B
+
+
+@njit(cache=True, error_model="numpy")
+def self_motion_torque(M, Cv, tau_g, q, fq, fv, start, theta_0, theta_dot, kp, kv):
+    """tau_0 = M_j (-kp (theta_j - theta_0j) - kv theta_dot_j) + h_Fj per finger:
+    a joint-space PD towards the run's starting posture, in units of joint
+    acceleration, with the finger's own h = C v - tau_g. Only its part in the
+    null space of J_j^T acts (eq25), where it makes the self-motion a PD
+    (without h gravity would make it sag)."""
+    nF = fv.size
+    a = np.empty(nF)
+    for k in range(nF):
+        a[k] = -kp * (q[fq[k]] - theta_0[k]) - kv * theta_dot[k]
+    tau0 = np.empty(nF)
+    for k in range(nF):
+        tau0[k] = Cv[fv[k]] - tau_g[fv[k]]
+    for j in range(start.size - 1):
+        for r in range(start[j], start[j + 1]):
+            for c in range(start[j], start[j + 1]):
+                tau0[r] += M[fv[r], fv[c]] * a[c]
+    return tau0
+
+
+@njit(cache=True, error_model="numpy")
+def internal_world(local, u):
+    """World contact forces from (normal, tangential) components per finger
+    contact: the normal is -u (into the object), the tangent its perpendicular."""
+    n = u.shape[0]
+    f = np.empty(2 * n)
+    for j in range(n):
+        fn, ft = local[2 * j], local[2 * j + 1]
+        f[2 * j] = -fn * u[j, 0] + ft * u[j, 1]
+        f[2 * j + 1] = -fn * u[j, 1] - ft * u[j, 0]
+    return f
+
+
+@njit(cache=True, error_model="numpy")
+def contact_components(f, u):
+    """(normal, tangential) components per finger contact of world forces f:
+    the inverse of internal_world."""
+    n = u.shape[0]
+    local = np.empty(2 * n)
+    for j in range(n):
+        local[2 * j] = -(f[2 * j] * u[j, 0] + f[2 * j + 1] * u[j, 1])
+        local[2 * j + 1] = f[2 * j] * u[j, 1] - f[2 * j + 1] * u[j, 0]
+    return local
+
+
+@njit(cache=True, error_model="numpy")
+def eq25(Jc, JbarT, W, F, f_int, tau0, start, act_of_fv, nu):
+    """Eq. 25 in actuator order: f_CB = W^+ F + (I - W^+ W) f_int with
+    W^+ = W^T (W W^T)^-1 (damped, `row_solve`), and per finger
+    tau_j = J_j^T f_j + (I - J_j^T Jbar_j^T) tau_0j: the second term is the
+    self-motion of a redundant finger (zero for s_j = 2), which moves no
+    contact point."""
+    I_M, nF2 = W.shape
+    rhs = np.empty((I_M, 2))
+    rhs[:, 0] = F
+    rhs[:, 1] = matvec(W, f_int)
+    Y = row_solve(W, rhs)
+    f = f_int + tmatvec(W, Y[:, 0] - Y[:, 1])
+    tau = np.zeros(nu)
+    for j in range(nF2 // 2):
+        k0, k1 = start[j], start[j + 1]
+        g0, g1 = 0.0, 0.0  # Jbar_j^T tau_0j
+        for k in range(k0, k1):
+            g0 += JbarT[0, k] * tau0[k]
+            g1 += JbarT[1, k] * tau0[k]
+        for k in range(k0, k1):
+            tau[act_of_fv[k]] = Jc[0, k] * (f[2 * j] - g0) + Jc[1, k] * (f[2 * j + 1] - g1) + tau0[k]
+    return tau
+
+
+@njit(cache=True, error_model="numpy")
+def eq25_tau(M, Cv, tau_g, q, fq, fv, ov, start, P, o, O, theta_dot, pdot_B, pad_dir, D_LB, B, zeta, zeta_dot, R_f, fobj, desired, kp, kv, f_local, u, theta_0, kp_self, kv_self, act_of_fv, nu):
+    """eq25(eq26(...)) with the internal force given by its contact-frame
+    components and the self-motion torque: the controller's step in one call."""
+    Jc, JbarT, W, F, _, _ = eq26(M, Cv, tau_g, fv, ov, start, P, o, O, theta_dot, pdot_B, pad_dir, D_LB, B, zeta, zeta_dot, R_f, fobj, desired, kp, kv)
+    tau0 = self_motion_torque(M, Cv, tau_g, q, fq, fv, start, theta_0, theta_dot, kp_self, kv_self)
+    return eq25(Jc, JbarT, W, F, internal_world(f_local, u), tau0, start, act_of_fv, nu)
+
+
+@njit(cache=True, error_model="numpy")
+def qp_constraints(M, Cv, tau_g, fv, ov, start, P, o, O, theta_dot, pdot_B, pad_dir, D_LB, B, zeta, zeta_dot, R_f, fobj, desired, kp, kv, D_O, u, n_O, mu, mu_O, fmin, margin):
+    """The internal-force QP's constraints rows k >= lows on f_CB = f_0 + N k,
+    f_0 = W^+ F (eq. 26), N an orthonormal basis of Ker W (N_B): every finger
+    force (normal -u_j) and every eq. 11 force between objects, f_CO = C f_CB + c
+    (D_O_dot p_B_dot neglected; normal n_O), has normal component >= fmin and
+    lies in the cone of friction margin * mu. Returns (rows, lows, N, f_0)."""
+    _, _, W, F, M_B, h_B = eq26(M, Cv, tau_g, fv, ov, start, P, o, O, theta_dot, pdot_B, pad_dir, D_LB, B, zeta, zeta_dot, R_f, fobj, desired, kp, kv)
+    N = null_space(W)
+    C, c = object_contact_map(D_LB, D_O, M_B, h_B, np.zeros(D_O.shape[0]))
+    n, r, k = u.shape[0], n_O.shape[0], N.shape[1]
+    f_0 = tmatvec(W, row_solve(W, F.reshape(-1, 1))[:, 0])
+    rows, lows = np.empty((3 * (n + r), k)), np.empty(3 * (n + r))
+    CN, Cf = matmul(C, N), matvec(C, f_0) + c
+    for s in range(n + r):
+        if s < n:
+            nx, ny, m = -u[s, 0], -u[s, 1], margin * mu[s]
+            Gx, Gy, gx, gy = N[2 * s], N[2 * s + 1], f_0[2 * s], f_0[2 * s + 1]
+        else:
+            t = s - n
+            nx, ny, m = n_O[t, 0], n_O[t, 1], margin * mu_O[t]
+            Gx, Gy, gx, gy = CN[2 * t], CN[2 * t + 1], Cf[2 * t], Cf[2 * t + 1]
+        tx, ty = -ny, nx
+        for row, (ax, ay) in enumerate(((nx, ny), (m * nx - tx, m * ny - ty), (m * nx + tx, m * ny + ty))):
+            rows[3 * s + row] = ax * Gx + ay * Gy
+            lows[3 * s + row] = -(ax * gx + ay * gy)
+        lows[3 * s] += fmin
+    return rows, lows, N, f_0
+
+
+@njit(cache=True, error_model="numpy")
+def patch_forces_and_slip(slots, bodies, pf, fn, slip, p_B, pdot_B, theta_dot, u, o, start, n_O):
+    """Hydroelastic patches: add the normal force of each patch to fn[slot] and
+    raise slip[slot] to the tangential relative speed of the two bodies at the
+    patch centroid pf[:, :2] (force pf[:, 2:]). A body b < n is finger b's
+    distal link, b >= n disc b - n; the rest is the estimator's geometry.
+    The normal is the pad normal -u for a finger contact, n_O for two discs."""
+    n = u.shape[0]
+    for c in range(slots.size):
+        s = slots[c]
+        if s < 0:
+            continue
+        if s < n:
+            nx, ny = -u[s, 0], -u[s, 1]
+        else:
+            nx, ny = n_O[s - n, 0], n_O[s - n, 1]
+        fn[s] += abs(pf[c, 2] * nx + pf[c, 3] * ny)
+        px, py = pf[c, 0], pf[c, 1]
+        rel = np.zeros(2)
+        for side in range(2):
+            b, sign = bodies[c, side], 1.0 - 2.0 * side
+            if b >= n:  # disc: v + w x (p - c)
+                k = 3 * (b - n)
+                vx = pdot_B[k] - pdot_B[k + 2] * (py - p_B[k + 1])
+                vy = pdot_B[k + 1] + pdot_B[k + 2] * (px - p_B[k])
+            else:  # distal link of finger b: sum_k<s w_k z x (o_k+1 - o_k) + w_s z x (p - o_s)
+                vx, vy, w = 0.0, 0.0, 0.0
+                k0, k1 = start[b], start[b + 1]
+                for k in range(k0, k1):
+                    w += theta_dot[k]
+                    ex, ey = (o[k + 1, 0], o[k + 1, 1]) if k + 1 < k1 else (px, py)
+                    vx -= w * (ey - o[k, 1])
+                    vy += w * (ex - o[k, 0])
+            rel[0] += sign * vx
+            rel[1] += sign * vy
+        dn = rel[0] * nx + rel[1] * ny
+        tx, ty = rel[0] - dn * nx, rel[1] - dn * ny
+        slip[s] = max(slip[s], np.sqrt(tx * tx + ty * ty))

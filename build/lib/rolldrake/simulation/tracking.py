@@ -1,0 +1,293 @@
+"""The tracking run of Section VIII-B for any planar grasp:
+`make_tracking_diagram` assembles the builders' pieces, `make_simulator`
+starts it (a simulator monitor stops it on contact loss, slip or divergence),
+`simulate_tracking` runs it and returns the log and summary, and
+`write_outputs` writes log.npz, summary.json, tracking.png and replay.html."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import Meshcat
+from pydrake.systems.analysis import Simulator, SimulatorStatus
+from pydrake.systems.framework import DiagramBuilder, EventStatus
+
+from ..analysis.grasp import Grasp
+from ..analysis.report import Report
+from .builders import (
+    add_contact_monitor,
+    add_desired_trajectory,
+    add_estimator,
+    add_loggers,
+    add_meshcat,
+    add_plant_with_hand_and_objects,
+    add_rolling_controller,
+    load_run_grasp,
+    scene_bounds,
+)
+from .controller import RollingController
+from .estimator import ZetaEstimator
+from .hand import Hand
+from .initial import initial_state, object_poses
+from .monitor import ContactMonitor
+from .scenario import Scenario, ScenarioError, check_zeta_names
+
+
+@dataclass
+class TrackingSystem:
+    """The diagram and handles to its parts (ports are kept on the systems)."""
+
+    diagram: object
+    plant: object
+    scene_graph: object
+    hand: Hand
+    grasp: Grasp
+    report: Report
+    zeta: tuple[str, ...]
+    zeta_nominal: np.ndarray
+    estimator: ZetaEstimator
+    controller: RollingController
+    monitor: ContactMonitor
+    desired: object
+    loggers: dict
+    visualizer: object | None
+
+
+def make_tracking_diagram(sc: Scenario, meshcat: Meshcat | None = None, force: bool = False) -> TrackingSystem:
+    """Plant with hand and discs, zeta estimator, eq. 25 controller, desired
+    trajectory, contact monitor, loggers and (with a Meshcat) the visualizer."""
+    grasp, report = load_run_grasp(sc, force)
+    zeta = report.motion.zeta
+    check_zeta_names(sc, zeta)
+    builder = DiagramBuilder()
+    plant, scene_graph, hand = add_plant_with_hand_and_objects(builder, sc, grasp)
+    zeta_nominal = report.motion.E_B @ np.concatenate([np.r_[o.position, 0.0] for o in grasp.objects])
+    estimator = add_estimator(builder, plant, hand, grasp, zeta)
+    desired = add_desired_trajectory(builder, zeta_nominal, zeta, sc.moves, sc.duration)
+    controller = add_rolling_controller(builder, plant, hand, grasp, estimator, desired.get_output_port(), sc, zeta)
+    monitor = add_contact_monitor(builder, plant, scene_graph, hand, grasp, estimator)
+    loggers = add_loggers(
+        builder,
+        {
+            "zeta_desired": desired.get_output_port(),
+            "state": plant.get_state_output_port(),
+            "tau": controller.tau_output,
+            "contacts": monitor.contacts_output,
+            "internal_force": controller.internal_force_output,
+        },
+        sc.log_period,
+    )
+    visualizer = add_meshcat(builder, scene_graph, meshcat, scene_bounds(hand, grasp)) if meshcat is not None else None
+    diagram = builder.Build()
+    diagram.set_name("rolldrake_tracking")
+    return TrackingSystem(diagram, plant, scene_graph, hand, grasp, report, zeta, zeta_nominal, estimator, controller, monitor, desired, loggers, visualizer)
+
+
+def initial_plant_state(ts: TrackingSystem, sc: Scenario) -> np.ndarray:
+    """The run's starting state: objects at zeta_d(0) + initial_error, pads
+    placed by inverse kinematics."""
+    err = np.array([sc.initial_error.get(z, 0.0) for z in ts.zeta])
+    try:
+        p_B = object_poses(ts.grasp, ts.zeta, ts.zeta_nominal + err)
+        return initial_state(ts.plant, ts.hand, ts.grasp, p_B)
+    except ValueError as e:
+        raise ScenarioError(f"{sc.source}: initial_error: {e}") from None
+
+
+class RunMonitor:
+    """The simulator's monitor: at every logged sample a zeta error above
+    divergence_error (or NaN) diverges; after settle_time, a contact that
+    carries no force is lost, one sliding faster than slip_threshold slips,
+    one whose point leaves its pad has left the pad, and a contact the grasp
+    does not list is unexpected; each ends the run with
+    EventStatus.ReachedTermination. Also draws the progress bar. It belongs
+    to one simulator (one run)."""
+
+    def __init__(self, ts: TrackingSystem, sc: Scenario, progress: bool):
+        self.ts, self.sc, self.progress = ts, sc, progress
+        self.next_check, self.next_bar, self.wall0 = 0.0, 0.0, time.perf_counter()
+        pads = [f.pad or (-np.inf, np.inf) for f in ts.hand.fingers]
+        self.pad_lo, self.pad_hi = np.array([p[0] for p in pads]), np.array([p[1] for p in pads])
+
+    def __call__(self, root) -> EventStatus:
+        t = root.get_time()
+        if self.progress and t >= self.next_bar:
+            self.next_bar += self.sc.duration / 30
+            bar = "#" * int(30 * min(t / self.sc.duration, 1.0) + 1e-9)
+            sys.stderr.write(f"\r[{bar:<30}] t = {t:5.3f} s  wall {time.perf_counter() - self.wall0:5.1f} s")
+        if t + 1e-9 < self.next_check:
+            return EventStatus.DidNothing()
+        self.next_check += self.sc.log_period
+        message = self.failure(root)
+        return EventStatus.ReachedTermination(self.ts.diagram, message) if message else EventStatus.DidNothing()
+
+    def failure(self, root) -> str | None:
+        ts, sc, t = self.ts, self.sc, root.get_time()
+        est_ctx = ts.estimator.GetMyContextFromRoot(root)
+        err = ts.estimator.zeta_output.Eval(est_ctx) - ts.desired.get_output_port().Eval(ts.desired.GetMyContextFromRoot(root))[: len(ts.zeta)]
+        if not (np.abs(err).max() <= sc.divergence_error):  # also NaN
+            k = int(np.nanargmax(np.abs(err))) if np.any(np.isfinite(err)) else 0
+            return f"diverged at t = {t:.3f} s: |{ts.zeta[k]} - desired| = {abs(err[k]):.3g} (> {sc.divergence_error})"
+        if t < sc.settle_time:
+            return None
+        mon_ctx = ts.monitor.GetMyContextFromRoot(root)
+        out = ts.monitor.contacts_output.Eval(mon_ctx)
+        k = len(ts.monitor.names)
+        fn, slip = out[:k], out[k : 2 * k]
+        if out[2 * k] > 0:
+            return f"unexpected contact at t = {t:.3f} s: {'; '.join(ts.monitor.unexpected_contacts(mon_ctx))}"
+        geom = ts.estimator.geometry_output.Eval(est_ctx)
+        off = np.flatnonzero((geom.pad_s < self.pad_lo) | (geom.pad_s > self.pad_hi))
+        if off.size:
+            j = int(off[0])
+            return (f"contact {ts.monitor.names[j]} left the pad at t = {t:.3f} s "
+                    f"({geom.pad_s[j]:.4f} m along it, pad {self.pad_lo[j]:.4g}..{self.pad_hi[j]:.4g} m)")  # fmt: skip
+        if (fn <= 0.0).any():
+            return f"contact lost at t = {t:.3f} s: {', '.join(ts.monitor.names[i] for i in np.flatnonzero(fn <= 0.0))}"
+        if (slip > sc.slip_threshold).any():  # NaN (no contact seen) compares False
+            i = int(np.flatnonzero(slip > sc.slip_threshold)[0])
+            return f"slip at t = {t:.3f} s: {ts.monitor.names[i]} slides at {slip[i]:.4f} m/s (> {sc.slip_threshold} m/s)"
+        return None
+
+
+FAILURE_KINDS = ("contact lost", "left the pad", "unexpected contact", "slip", "diverged", "interrupted")
+
+
+def failure_kind(message: str | None) -> str:
+    """'none' or the kind of a failure message (one of FAILURE_KINDS)."""
+    if not message:
+        return "none"
+    return next((k for k in FAILURE_KINDS if k in message.split(" at t = ")[0]), "diverged")
+
+
+def make_simulator(ts: TrackingSystem, sc: Scenario, progress: bool = False) -> Simulator:
+    """A Simulator of the tracking diagram at the run's starting state,
+    initialized, with the RunMonitor installed."""
+    simulator = Simulator(ts.diagram)
+    ctx = ts.plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+    ts.plant.SetPositionsAndVelocities(ctx, initial_plant_state(ts, sc))
+    simulator.set_monitor(RunMonitor(ts, sc, progress))
+    simulator.Initialize()
+    return simulator
+
+
+@dataclass
+class RunResult:
+    log: dict
+    summary: dict
+    failure: str | None
+
+
+def simulate_tracking(ts: TrackingSystem, sc: Scenario, progress: bool | None = None) -> RunResult:
+    """Run the tracking simulation to sc.duration, or until the monitor ends it
+    (contact lost, slip, divergence), a solver error, or Ctrl-C; the log holds
+    everything up to then."""
+    if progress is None:
+        progress = sys.stderr.isatty()
+    if ts.visualizer is not None:
+        ts.visualizer.StartRecording()
+    simulator = make_simulator(ts, sc, progress)
+    root = simulator.get_mutable_context()
+    failure = None
+    wall0 = time.perf_counter()
+    try:
+        status = simulator.AdvanceTo(sc.duration)
+        if status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition:
+            failure = status.message()
+    except RuntimeError as e:  # e.g. the contact solver fails once the state has blown up
+        failure = f"diverged at t = {root.get_time():.3f} s: {' '.join(str(e).split())}"
+    except KeyboardInterrupt:
+        failure = f"interrupted at t = {root.get_time():.3f} s"
+    wall = time.perf_counter() - wall0
+    times = ts.loggers["state"].FindLog(root).sample_times()
+    if failure is None and (not len(times) or times[-1] < root.get_time() - 1e-9):
+        ts.diagram.ForcedPublish(root)  # a last sample at the end time
+    if progress:
+        sys.stderr.write("\n")
+    if ts.visualizer is not None:
+        ts.visualizer.StopRecording()
+        ts.visualizer.PublishRecording()
+    log = collect_log(ts, root)
+    return RunResult(log, summarize(ts, sc, root, log, wall, failure), failure)
+
+
+def collect_log(ts: TrackingSystem, root) -> dict:
+    """Arrays on the loggers' sample times: t, zeta, zeta_d, p_B, q, v, tau,
+    f_normal, slip_speed, internal_force, and the names of zeta and contacts."""
+    L = {k: lg.FindLog(root) for k, lg in ts.loggers.items()}
+    t = L["state"].sample_times()
+    n_t = len(t)
+    I_M = len(ts.zeta)
+    state = L["state"].data()[:, :n_t]
+    nq = ts.plant.num_positions()
+    q, v = state[:nq], state[nq:]
+    k = len(ts.monitor.names)
+    contacts = L["contacts"].data()[:, :n_t]
+    return {
+        "t": t,
+        "zeta": ts.estimator.zeta_of(state).T,
+        "zeta_d": L["zeta_desired"].data()[:I_M, :n_t].T,
+        "p_B": q[ts.hand.object_q].T.reshape(n_t, len(ts.hand.objects), 3),  # x, y, phi per object
+        "q": q[ts.hand.finger_q].T,
+        "v": v.T,
+        "tau": L["tau"].data()[:, :n_t].T,
+        "f_normal": contacts[:k].T,
+        "slip_speed": contacts[k : 2 * k].T,
+        "unexpected_contacts": contacts[2 * k],
+        "internal_force": L["internal_force"].data()[:, :n_t].T,
+        "zeta_names": np.array(ts.zeta),
+        "contact_names": np.array(ts.monitor.names),
+    }
+
+
+def summarize(ts: TrackingSystem, sc: Scenario, root, log, wall, failure) -> dict:
+    err = (log["zeta"][-1] - log["zeta_d"][-1]) if len(log["t"]) else np.full(len(ts.zeta), np.nan)
+    t_end = float(log["t"][-1]) if len(log["t"]) else 0.0
+    after = log["t"] >= sc.settle_time
+    fn = log["f_normal"][after] if after.any() else log["f_normal"]
+    slip = np.nan_to_num(log["slip_speed"][after] if after.any() else log["slip_speed"])
+    late = log["t"] >= 0.5 * sc.duration
+    return {
+        "grasp": ts.grasp.source,
+        "hand": sc.hand or f"generated ({sc.generated_hand.joints} joints per finger)",
+        "contact_model": sc.plant.contact_model,
+        "time_step": sc.plant.time_step,
+        "t_end": t_end,
+        "zeta": list(ts.zeta),
+        "moves": [{"zeta": m.zeta, "delta": m.delta, "start": m.start, "end": m.end} for m in sc.moves],
+        "final_error": {name: float(e) for name, e in zip(ts.zeta, err)},
+        "max_abs_error_second_half": {
+            name: float(np.max(np.abs(log["zeta"][late, i] - log["zeta_d"][late, i]))) if late.any() else None
+            for i, name in enumerate(ts.zeta)
+        },
+        "max_slip_speed": float(slip.max()) if slip.size else None,
+        "max_slip_speed_per_contact": dict(zip(ts.monitor.names, map(float, slip.max(axis=0)))) if slip.size else {},
+        "min_normal_force": float(fn.min()) if fn.size else None,
+        "min_normal_force_per_contact": dict(zip(ts.monitor.names, map(float, fn.min(axis=0)))) if fn.size else {},
+        "contact_lost": failure_kind(failure) in ("contact lost", "left the pad"),
+        "failure": failure,
+        "failure_kind": failure_kind(failure),
+        "internal_force_qp_failures": ts.controller.qp_failures(ts.controller.GetMyContextFromRoot(root)),
+        "wall_time": wall,
+        "realtime_factor": t_end / wall if wall > 0 else None,
+    }
+
+
+def write_outputs(ts: TrackingSystem, sc: Scenario, result: RunResult, out_dir: Path, meshcat: Meshcat | None = None) -> None:
+    """log.npz, summary.json, tracking.png and (with a Meshcat) replay.html."""
+    from .plots import plot_tracking
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    np.savez(out_dir / "log.npz", **result.log)
+    (out_dir / "summary.json").write_text(json.dumps(result.summary, indent=2) + "\n")
+    if meshcat is not None:
+        (out_dir / "replay.html").write_text(meshcat.StaticHtml())
+    radii = [o.radius for o in ts.grasp.objects]
+    title = f"{Path(ts.grasp.source).name}, {sc.plant.contact_model} contact"
+    plot_tracking(result.log, ts.zeta, radii, out_dir / "tracking.png", title, result.failure, [o.name for o in ts.grasp.objects])
