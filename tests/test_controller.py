@@ -158,3 +158,4 @@ def test_contact_monitor_matches_plant_kinematics(joints):
     assert np.all(fn > 1.0)
     assert np.allclose(out[:k], fn, rtol=1e-9)
     assert np.allclose(out[k : 2 * k], slip, rtol=1e-6, atol=1e-12) and out[2 * k] == 0  # no unexpected contact
+

@@ -74,6 +74,10 @@ class ZetaEstimator(LeafSystem):
         """The geometry for plant state x (also usable outside a Diagram)."""
         return GraspGeometry(*grasp_geometry(x[: self._nq], x[self._nq :], *self._consts))
 
+    def pad_s_of(self, x: np.ndarray) -> np.ndarray:
+        """Where each contact point lies along its pad (distal x), at state x."""
+        return grasp_geometry(x[: self._nq], x[self._nq :], *self._consts)[8]
+
     def zeta_of(self, x: np.ndarray) -> np.ndarray:
         """zeta = E_B p_B (eq. 27) of plant state(s) x (states as columns);
         the loggers record the plant state, and zeta is read from it."""

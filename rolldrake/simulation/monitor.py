@@ -81,9 +81,9 @@ class ContactMonitor(LeafSystem):
         slip[slip < 0] = np.nan
         output.SetFromVector(np.r_[fn, slip, unexpected])
 
-    def unexpected_contacts(self, context) -> list[str]:
-        """Names of the body pairs in contact that the grasp does not list."""
-        results = self.contact_results_input.Eval(context)
+    def unexpected_contacts(self, results) -> list[str]:
+        """Names of the body pairs in contact (in these ContactResults) that
+        the grasp does not list."""
         pairs = [(int(i.bodyA_index()), int(i.bodyB_index())) for i in (results.point_pair_contact_info(c) for c in range(results.num_point_pair_contacts()))]
         for c in range(results.num_hydroelastic_contacts()):
             surface = results.hydroelastic_contact_info(c).contact_surface()

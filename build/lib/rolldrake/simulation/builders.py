@@ -18,6 +18,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from ..analysis.grasp import Grasp, load_grasp
 from ..analysis.report import Report, analyze
 from ..paths import PACKAGE_XML, resolve
+from .checks import RunChecks
 from .controller import RollingController
 from .estimator import ZetaEstimator
 from .generated_hand import add_generated_hand
@@ -159,6 +160,19 @@ def add_contact_monitor(builder, plant, scene_graph, hand: Hand, grasp: Grasp, e
     builder.Connect(plant.get_contact_results_output_port(), mon.contact_results_input)
     builder.Connect(estimator.geometry_output, mon.geometry_input)
     return mon
+
+
+def add_run_checks(builder, plant, hand: Hand, estimator, desired_port, monitor, zeta, sc: Scenario) -> RunChecks:
+    """The failure rules at every log sample (`checks.RunChecks`)."""
+    checks = builder.AddNamedSystem(
+        "run_checks", RunChecks(zeta, monitor, hand, sc.log_period, sc.divergence_error, sc.slip_threshold, sc.settle_time)
+    )
+    builder.Connect(estimator.zeta_output, checks.zeta_input)
+    builder.Connect(desired_port, checks.desired_input)
+    builder.Connect(monitor.contacts_output, checks.contacts_input)
+    builder.Connect(estimator.geometry_output, checks.geometry_input)
+    builder.Connect(plant.get_contact_results_output_port(), checks.contact_results_input)
+    return checks
 
 
 def add_loggers(builder, ports: dict, period: float) -> dict:

@@ -74,11 +74,12 @@ def plot_tracking(log: dict, zeta, radii, path, title: str = "", failure: str | 
         a.plot(t, z[:, k], color=COLORS[obj % len(COLORS)], lw=1.6, label="actual")
         a.set_xlabel("t [s]")
         a.set_ylabel(zeta_label(name, order))
-        a.set_title(f"({string.ascii_lowercase[1 + k]}) {zeta_label(name, order).split(' [')[0]}")
-        a.grid(alpha=0.3)
+        head = f"({string.ascii_lowercase[1 + k]}) {zeta_label(name, order).split(' [')[0]}"
         if len(t):
-            err = z[-1, k] - zd[-1, k]
-            a.text(0.98, 0.04, f"error at {t[-1]:.2f} s: {err:+.2e}", transform=a.transAxes, ha="right", fontsize=8)
+            head += f", error at {t[-1]:.2f} s: {z[-1, k] - zd[-1, k]:+.1e}"
+        a.set_title(head, fontsize=10)
+        a.ticklabel_format(axis="y", useOffset=False)
+        a.grid(alpha=0.3)
         if k == 0:
             a.legend(fontsize=8)
     head = f"Trajectory tracking of {m} rolling object{'s' if m > 1 else ''} (Fig. 6 layout)"

@@ -27,6 +27,7 @@ from .builders import (
     add_meshcat,
     add_plant_with_hand_and_objects,
     add_rolling_controller,
+    add_run_checks,
     load_run_grasp,
     scene_bounds,
 )
@@ -71,6 +72,7 @@ def make_tracking_diagram(sc: Scenario, meshcat: Meshcat | None = None, force: b
     desired = add_desired_trajectory(builder, zeta_nominal, zeta, sc.moves, sc.duration)
     controller = add_rolling_controller(builder, plant, hand, grasp, estimator, desired.get_output_port(), sc, zeta)
     monitor = add_contact_monitor(builder, plant, scene_graph, hand, grasp, estimator)
+    add_run_checks(builder, plant, hand, estimator, desired.get_output_port(), monitor, zeta, sc)
     loggers = add_loggers(
         builder,
         {
@@ -99,60 +101,19 @@ def initial_plant_state(ts: TrackingSystem, sc: Scenario) -> np.ndarray:
         raise ScenarioError(f"{sc.source}: initial_error: {e}") from None
 
 
-class RunMonitor:
-    """The simulator's monitor: at every logged sample a zeta error above
-    divergence_error (or NaN) diverges; after settle_time, a contact that
-    carries no force is lost, one sliding faster than slip_threshold slips,
-    one whose point leaves its pad has left the pad, and a contact the grasp
-    does not list is unexpected; each ends the run with
-    EventStatus.ReachedTermination. Also draws the progress bar. It belongs
-    to one simulator (one run)."""
+class ProgressBar:
+    """A simulator monitor drawing a progress bar on stderr (interactive runs only)."""
 
-    def __init__(self, ts: TrackingSystem, sc: Scenario, progress: bool):
-        self.ts, self.sc, self.progress = ts, sc, progress
-        self.next_check, self.next_bar, self.wall0 = 0.0, 0.0, time.perf_counter()
-        pads = [f.pad or (-np.inf, np.inf) for f in ts.hand.fingers]
-        self.pad_lo, self.pad_hi = np.array([p[0] for p in pads]), np.array([p[1] for p in pads])
+    def __init__(self, duration: float):
+        self.duration, self.next, self.wall0 = duration, 0.0, time.perf_counter()
 
     def __call__(self, root) -> EventStatus:
         t = root.get_time()
-        if self.progress and t >= self.next_bar:
-            self.next_bar += self.sc.duration / 30
-            bar = "#" * int(30 * min(t / self.sc.duration, 1.0) + 1e-9)
+        if t >= self.next:
+            self.next += self.duration / 30
+            bar = "#" * int(30 * min(t / self.duration, 1.0) + 1e-9)
             sys.stderr.write(f"\r[{bar:<30}] t = {t:5.3f} s  wall {time.perf_counter() - self.wall0:5.1f} s")
-        if t + 1e-9 < self.next_check:
-            return EventStatus.DidNothing()
-        self.next_check += self.sc.log_period
-        message = self.failure(root)
-        return EventStatus.ReachedTermination(self.ts.diagram, message) if message else EventStatus.DidNothing()
-
-    def failure(self, root) -> str | None:
-        ts, sc, t = self.ts, self.sc, root.get_time()
-        est_ctx = ts.estimator.GetMyContextFromRoot(root)
-        err = ts.estimator.zeta_output.Eval(est_ctx) - ts.desired.get_output_port().Eval(ts.desired.GetMyContextFromRoot(root))[: len(ts.zeta)]
-        if not (np.abs(err).max() <= sc.divergence_error):  # also NaN
-            k = int(np.nanargmax(np.abs(err))) if np.any(np.isfinite(err)) else 0
-            return f"diverged at t = {t:.3f} s: |{ts.zeta[k]} - desired| = {abs(err[k]):.3g} (> {sc.divergence_error})"
-        if t < sc.settle_time:
-            return None
-        mon_ctx = ts.monitor.GetMyContextFromRoot(root)
-        out = ts.monitor.contacts_output.Eval(mon_ctx)
-        k = len(ts.monitor.names)
-        fn, slip = out[:k], out[k : 2 * k]
-        if out[2 * k] > 0:
-            return f"unexpected contact at t = {t:.3f} s: {'; '.join(ts.monitor.unexpected_contacts(mon_ctx))}"
-        geom = ts.estimator.geometry_output.Eval(est_ctx)
-        off = np.flatnonzero((geom.pad_s < self.pad_lo) | (geom.pad_s > self.pad_hi))
-        if off.size:
-            j = int(off[0])
-            return (f"contact {ts.monitor.names[j]} left the pad at t = {t:.3f} s "
-                    f"({geom.pad_s[j]:.4f} m along it, pad {self.pad_lo[j]:.4g}..{self.pad_hi[j]:.4g} m)")  # fmt: skip
-        if (fn <= 0.0).any():
-            return f"contact lost at t = {t:.3f} s: {', '.join(ts.monitor.names[i] for i in np.flatnonzero(fn <= 0.0))}"
-        if (slip > sc.slip_threshold).any():  # NaN (no contact seen) compares False
-            i = int(np.flatnonzero(slip > sc.slip_threshold)[0])
-            return f"slip at t = {t:.3f} s: {ts.monitor.names[i]} slides at {slip[i]:.4f} m/s (> {sc.slip_threshold} m/s)"
-        return None
+        return EventStatus.DidNothing()
 
 
 FAILURE_KINDS = ("contact lost", "left the pad", "unexpected contact", "slip", "diverged", "interrupted")
@@ -167,11 +128,12 @@ def failure_kind(message: str | None) -> str:
 
 def make_simulator(ts: TrackingSystem, sc: Scenario, progress: bool = False) -> Simulator:
     """A Simulator of the tracking diagram at the run's starting state,
-    initialized, with the RunMonitor installed."""
+    initialized (with a progress bar as its monitor when asked)."""
     simulator = Simulator(ts.diagram)
     ctx = ts.plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
     ts.plant.SetPositionsAndVelocities(ctx, initial_plant_state(ts, sc))
-    simulator.set_monitor(RunMonitor(ts, sc, progress))
+    if progress:
+        simulator.set_monitor(ProgressBar(sc.duration))
     simulator.Initialize()
     return simulator
 
@@ -184,9 +146,9 @@ class RunResult:
 
 
 def simulate_tracking(ts: TrackingSystem, sc: Scenario, progress: bool | None = None) -> RunResult:
-    """Run the tracking simulation to sc.duration, or until the monitor ends it
-    (contact lost, slip, divergence), a solver error, or Ctrl-C; the log holds
-    everything up to then."""
+    """Run the tracking simulation to sc.duration, or until RunChecks ends it
+    (contact lost, slip, divergence, ...), a solver error, or Ctrl-C; the log
+    holds everything up to then."""
     if progress is None:
         progress = sys.stderr.isatty()
     if ts.visualizer is not None:
