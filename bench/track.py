@@ -1,7 +1,9 @@
 #!/usr/bin/env python
 """Benchmark of the tracking run (run by hand):  python bench/track.py [--repeat N]
 
-1. In one run, interleaved, for point and hydroelastic contact: wall time of
+1. In one run, interleaved, for point and hydroelastic contact: the time
+   (CPU time of the process, which a busy virtual machine disturbs less than
+   wall time) of
    the 1 s Fig. 6 run (estimator + eq. 25 controller in Python with compiled
    kernels, loggers and the run monitor on, no Meshcat) at the default rates
    and at 500 Hz eq. 25 / 250 Hz logging, against the PD floor: the same
@@ -45,9 +47,9 @@ def tracking_wall(sc):
     """Wall time of one tracking run, and its logged (t, tau, state)."""
     ts = make_tracking_diagram(sc, None)
     sim = make_simulator(ts, sc)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     sim.AdvanceTo(sc.duration)
-    wall = time.perf_counter() - t0
+    wall = time.process_time() - t0
     root = sim.get_context()
     tau, state = (ts.loggers[k].FindLog(root) for k in ("tau", "state"))
     return wall, (tau.sample_times(), tau.data(), state.data())
@@ -80,9 +82,9 @@ def pd_wall(sc, run) -> tuple[float, int]:
     ctx = plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
     plant.SetPositionsAndVelocities(ctx, state[:, 0])
     sim.Initialize()
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     sim.AdvanceTo(min(sc.duration, t[-1]))
-    wall = time.perf_counter() - t0
+    wall = time.process_time() - t0
     results = plant.get_contact_results_output_port().Eval(ctx)
     n = results.num_point_pair_contacts() + results.num_hydroelastic_contacts()
     return wall, n
