@@ -50,3 +50,25 @@ def test_wheel_in_a_fresh_venv_runs_analyze_and_track(tmp_path):
     summary = json.loads((work / "o" / "summary.json").read_text())
     assert summary["failure"] is None and summary["hand"] == "package://rolldrake/hand_fig3c.sdf"
     assert (work / "o" / "tracking.png").is_file() and (work / "o" / "replay.html").is_file()
+
+
+def test_analysis_never_imports_the_simulation():
+    """The layout's rule: rolldrake.analysis (numpy and MathematicalProgram)
+    loads neither the simulation package nor numba nor Drake's systems."""
+    code = (
+        "import sys, rolldrake.analysis, rolldrake.cli.analyze; "
+        "bad = [m for m in sys.modules if m.startswith(('rolldrake.simulation', 'numba', 'pydrake.systems', 'pydrake.multibody'))]; "
+        "print(bad)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)
+    assert out.stdout.strip() == "[]", out.stdout
+
+
+def test_diagram_for_any_grasp(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "rolldrake", "diagram", "--grasp", str(ROOT / "models/grasps/chain3.yaml"), "--out", str(tmp_path)],
+                         capture_output=True, text=True, cwd=ROOT)  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    dot = (tmp_path / "tracking.dot").read_text()
+    for system in ("zeta_estimator", "eq25_controller", "contact_monitor", "run_checks", "zeta_desired"):
+        assert system in dot
+    assert "hand::f6_actuation" in dot and "object::d2" in dot
