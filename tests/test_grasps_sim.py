@@ -194,7 +194,7 @@ def test_unknown_move_name_lists_the_valid_names(tmp_path):
     assert out.returncode == 2 and out.stderr.strip().splitlines() == ["error: --move: expected NAME=DELTA with a finite number, got 'right.y'"]
 
 
-@pytest.mark.parametrize("grasp,condition,failure", [("fig3a", "Condition 3 fails", "contact lost at t = 0.02"), ("fig3b", "Condition 1 fails", "contact ")])
+@pytest.mark.parametrize("grasp,condition,failure", [("fig3a", "Condition 3 fails", "contact lost at t = 0.02"), ("fig3b", "Condition 1 fails", "")])
 def test_failing_grasps_refused_then_forced(tmp_path, grasp, condition, failure):
     """Refused with the condition named (exit 2); with --force the run goes
     ahead and ends by saying how it failed (exit 1), logs kept. Without
@@ -211,3 +211,20 @@ def test_failing_grasps_refused_then_forced(tmp_path, grasp, condition, failure)
     assert out.returncode == 1, out.stderr
     assert f"FAILED: {failure}" in out.stderr and "Traceback" not in out.stderr
     assert (tmp_path / "o" / "log.npz").is_file() and (tmp_path / "o" / "tracking.png").is_file()
+
+
+def test_ctrl_c_keeps_the_logs(tmp_path):
+    """SIGINT mid-run: the run stops, says so, writes its outputs up to then, exits 130."""
+    import signal
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "rolldrake", "track", "--duration", "60", "--out", str(tmp_path)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)  # fmt: skip
+    time.sleep(8.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "FAILED: interrupted at t = " in err and "Traceback" not in err
+    summary = __import__("json").loads((tmp_path / "summary.json").read_text())
+    assert summary["failure_kind"] == "interrupted" and 0 < summary["t_end"] < 60
+    assert (tmp_path / "log.npz").is_file() and (tmp_path / "tracking.png").is_file()

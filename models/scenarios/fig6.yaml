@@ -21,6 +21,7 @@ plant:
   contact_model: point
   discrete_contact_approximation: sap
   use_sampled_output_ports: false   # contact results computed when the monitor reads them, not at every step
+  sap_near_rigid_threshold: 0.1     # Drake's default 1.0 lets the contacts of the light fingers creep
 control_period: 0.004   # eq. 25 sampled at 250 Hz and held (0: every plant step)
 log_period: 0.008      # a multiple of control_period: loggers reuse its geometry
 slip_threshold: 0.01

@@ -69,10 +69,13 @@ class SelfMotion:
 
 
 def _default_plant() -> MultibodyPlantConfig:
-    # contact results on demand (only the contact monitor reads them, at log times), not at every step
+    # contact results on demand (only the contact monitor reads them, at log times), not at every step;
+    # SAP's near-rigid regularization 10 times below Drake's default (docs/assumptions.md: with the
+    # default the light fingers' contacts creep, about 0.5 mm/s under load)
     return MultibodyPlantConfig(
-        time_step=0.001, contact_model="point", discrete_contact_approximation="sap", use_sampled_output_ports=False
-    )
+        time_step=0.001, contact_model="point", discrete_contact_approximation="sap", use_sampled_output_ports=False,
+        sap_near_rigid_threshold=0.1,
+    )  # fmt: skip
 
 
 @dataclass
