@@ -35,16 +35,19 @@ def test_small_matrix_helpers_match_numpy():
         N = null_space(W)
         assert N.shape == (n, n - r)
         assert np.allclose(N.T @ N, np.eye(n - r), atol=1e-12)
-        assert np.allclose(W @ N, 0, atol=1e-12)
+        assert np.allclose(W @ N, 0, atol=1e-10)
         V = np.linalg.svd(W)[2][r:].T  # the same subspace as numpy's SVD basis
         assert np.allclose(N @ N.T, V @ V.T, atol=1e-12)
         b = rng.normal(size=(r, 1))
         assert np.allclose(W.T @ row_solve(W, b), np.linalg.pinv(W) @ b, atol=1e-9)
-    # rank deficient: the damped pseudo-inverse stays finite and near numpy's
+    # rank deficient: the damped pseudo-inverse stays finite and near numpy's,
+    # and the null space keeps the whole kernel
     W = rng.normal(size=(3, 6))
     W[2] = W[0] + W[1]
     b = rng.normal(size=(3, 1))
     assert np.allclose(W.T @ row_solve(W, b), np.linalg.pinv(W) @ b, atol=1e-3)
+    N = null_space(W)
+    assert N.shape == (6, 4) and np.allclose(W @ N, 0, atol=1e-6) and np.allclose(N.T @ N, np.eye(4), atol=1e-9)
     singular = np.zeros((3, 3))
     assert not np.all(np.isfinite(solve(singular, np.eye(3))))  # no exception: the run's checks report it
 

@@ -89,7 +89,13 @@ def test_three_link_hand_file_runs_like_the_generated_hand(tmp_path):
         r = simulate_tracking(ts, sc, progress=False)
         assert r.failure is None
         runs.append(r.log["zeta"])
-    assert np.allclose(runs[0], runs[1], atol=1e-6)
+    # the same mechanism with other bodies (the SDF's welded bases, inertias
+    # rounded to 4 digits): measured, x and y differ by 3.5e-5 m at most during
+    # the 5 mm move, phi by 2.9e-4 rad, and by 1e-5 m and 2e-5 rad at the end
+    assert np.ptp(runs[0][:, 1]) > 4e-3
+    diff = np.abs(runs[0] - runs[1]).max(axis=0)
+    assert diff[0] < 1e-4 and diff[1] < 1e-4 and diff[2] < 1e-3
+    assert np.allclose(runs[0][-1], runs[1][-1], atol=5e-5)
 
 
 def test_two_simulators_of_one_diagram_give_identical_results():
@@ -218,13 +224,41 @@ def test_ctrl_c_keeps_the_logs(tmp_path):
     import signal
     import time
 
-    proc = subprocess.Popen([sys.executable, "-m", "rolldrake", "track", "--duration", "60", "--out", str(tmp_path)],
+    proc = subprocess.Popen([sys.executable, "-m", "rolldrake", "track", "--duration", "600", "--out", str(tmp_path)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)  # fmt: skip
-    time.sleep(8.0)
+    time.sleep(20.0)  # well into the run (it starts in about 3 s), even on a loaded machine
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     assert "FAILED: interrupted at t = " in err and "Traceback" not in err
     summary = __import__("json").loads((tmp_path / "summary.json").read_text())
-    assert summary["failure_kind"] == "interrupted" and 0 < summary["t_end"] < 60
+    assert summary["failure_kind"] == "interrupted" and 0 < summary["t_end"] < 600
     assert (tmp_path / "log.npz").is_file() and (tmp_path / "tracking.png").is_file()
+
+
+def test_generated_hand_starts_from_an_initial_error(tmp_path):
+    """The Fig. 6 initial error on a generated hand: the pads are placed by
+    inverse kinematics away from the nominal posture (a 90 deg elbow made
+    this singular: its first link lies along the pad normal)."""
+    sc = Scenario(grasp=str(GRASPS / "fig3c.yaml"), initial_error=load_scenario().initial_error, moves=load_scenario().moves, duration=0.3)
+    ts = make_tracking_diagram(sc, None)
+    r = simulate_tracking(ts, sc, progress=False)
+    assert r.failure is None
+    assert np.allclose(r.log["zeta"][0] - r.log["zeta_d"][0], [0.004, -0.004, 0.04, 0.004], atol=2e-4)
+
+
+def test_finger_named_like_an_object(tmp_path):
+    p = tmp_path / "g.yaml"
+    p.write_text((GRASPS / "fig3c.yaml").read_text().replace("finger: f1", "finger: left"))
+    sc = Scenario(grasp=str(p), duration=0.05)
+    ts = make_tracking_diagram(sc, None)
+    assert [f.name for f in ts.hand.fingers] == ["left", "f2", "f3", "f4"]
+    assert simulate_tracking(ts, sc, progress=False).failure is None
+
+
+def test_joints_flag_means_a_generated_hand(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "rolldrake", "track", "--joints", "3", "--hand", "x.sdf"], capture_output=True, text=True, cwd=ROOT)
+    assert out.returncode == 2 and out.stderr.strip().splitlines() == ["error: --joints: sets the fingers of a generated hand; --hand names a hand file"]
+    out = subprocess.run([sys.executable, "-m", "rolldrake", "track", "--joints", "3", "--duration", "0.05", "--out", str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    assert __import__("json").loads((tmp_path / "summary.json").read_text())["hand"] == "generated (3 joints per finger)"

@@ -148,9 +148,9 @@ def test_no_internal_force_fails_and_keeps_logs(tmp_path):
         cwd=ROOT,
     )
     assert out.returncode == 1, out.stderr
-    assert "FAILED:" in out.stderr and "Traceback" not in out.stderr
+    assert "FAILED: " in out.stderr and "Traceback" not in out.stderr
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
-    assert summary["failure"] and summary["t_end"] < 0.3
+    assert summary["failure_kind"] in ("contact lost", "diverged") and summary["t_end"] < 0.3
     assert (tmp_path / "o" / "log.npz").is_file()
 
 

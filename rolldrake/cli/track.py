@@ -50,6 +50,9 @@ def scenario_from_args(args):
     if args.hand:
         sc.hand = args.hand
     if args.joints is not None:
+        if args.hand:
+            raise ScenarioError("--joints: sets the fingers of a generated hand; --hand names a hand file")
+        sc.hand = ""  # --joints asks for a generated hand
         sc.generated_hand.joints = args.joints
     if args.move:
         sc.moves = []
@@ -92,6 +95,9 @@ def cmd_track(args) -> int:
     except OSError as e:
         print(f"error: {args.out}: cannot write the outputs ({e.strerror})", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except KeyboardInterrupt:  # while building the run or writing its outputs (the run itself keeps its logs)
+        print("interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     s = result.summary
     err = ", ".join(f"{k} {v:+.2e}" for k, v in s["final_error"].items())
     print(f"{s['contact_model']} contact: t = {s['t_end']:.3f} s, final error {err}")

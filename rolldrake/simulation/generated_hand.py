@@ -6,8 +6,9 @@ Each finger has `joints` links of length `link_ratio` times its object's
 radius, the distal link (the pad) `pad_ratio` times. Going back from the
 pad, each further joint bends by the same angle, the links running behind
 the pad (away from the object). Candidates (total bends `bends`, by default
-90 deg first: a two-link finger's best-conditioned elbow; the chain leaving
-the pad at either end) are tried in that order and the first combination in
+60 deg first, between the elbow that best conditions J_F (90 deg) and the one
+that best lets the pad move along its normal (0 deg); the chain leaving the
+pad at either end) are tried in that order and the first combination in
 which no link comes within `clearance` of another finger or of an object
 (other than the pad on its own object) is kept (docs/assumptions.md).
 """
@@ -44,7 +45,7 @@ class GeneratedHand:
     link_ratio: float = 1.0  # link length / radius of the finger's object
     pad_ratio: float = 1.5  # pad (distal link) length / radius of the finger's object
     # total bends tried, in order of preference [deg]; each joint after the first turns by bend / (joints - 1)
-    bends: list[float] = field(default_factory=lambda: [90.0, 75.0, 105.0, 60.0, 45.0])
+    bends: list[float] = field(default_factory=lambda: [60.0, 45.0, 75.0, 90.0])
     clearance: float = 0.05  # least gap, as a fraction of the smallest radius
 
 

@@ -92,14 +92,16 @@ class PlanarFinger:
 
     def pad_tangent_ik(self, P: np.ndarray, n: np.ndarray, q_start: np.ndarray) -> np.ndarray:
         """Joint angles putting the pad tangent at P with outward normal n
-        (pointing at the object), nearest to q_start: Newton's method with
-        minimum-norm steps on the two conditions of `pad_residual` (a 2-link
-        finger has isolated solutions, a redundant one a family; the step
-        nearest to q_start picks one). Raises HandError when out of reach, off
-        the pad or outside the joint limits."""
+        (pointing at the object), nearest to q_start: damped Newton
+        (Levenberg-Marquardt) steps of least norm on the two conditions of
+        `pad_residual` (a 2-link finger has isolated solutions, a redundant
+        one a family; the step nearest to q_start picks one). Angles are
+        brought into the joint limits by whole turns. Raises HandError when
+        out of reach, off the pad or outside the joint limits."""
         q = np.array(q_start, float)
-        for _ in range(50):
-            res = self.pad_residual(q, P, n)
+        lam = 1e-6
+        res = self.pad_residual(q, P, n)
+        for _ in range(200):
             if np.abs(res).max() < 1e-12:
                 break
             J = np.empty((2, self.s))
@@ -107,9 +109,16 @@ class PlanarFinger:
                 dq = np.zeros(self.s)
                 dq[k] = 1e-7
                 J[:, k] = (self.pad_residual(q + dq, P, n) - self.pad_residual(q - dq, P, n)) / 2e-7
-            q = q - np.linalg.lstsq(J, res, rcond=None)[0]
+            step = J.T @ np.linalg.solve(J @ J.T + lam * np.eye(2), res)
+            trial = self.pad_residual(q - step, P, n)
+            if np.abs(trial).max() < np.abs(res).max():
+                q, res, lam = q - step, trial, max(lam / 10, 1e-12)
+            else:
+                lam *= 10
         else:
             raise HandError(f"finger {self.name}: cannot put the pad tangent to the object (out of reach)")
+        turns = np.round((np.clip(q, self.q_lower, self.q_upper) - q) / (2 * np.pi))
+        q = q + 2 * np.pi * np.where(np.isfinite(turns), turns, 0.0)
         _, T = self.chain(q)
         s = (P - T[:2]) @ np.array([np.cos(T[2]), np.sin(T[2])])
         if self.pad is not None and not (self.pad[0] <= s <= self.pad[1]):
@@ -159,12 +168,13 @@ class Hand:
         return np.array([d.v + k for d in self.objects for k in range(3)], np.int64)
 
 
-def finger_instance(plant, name: str):
-    """The model instance of finger `name` (named `name` or `...::name`)."""
+def finger_instance(plant, name: str, exclude=()):
+    """The model instance of finger `name` (named `name` or `...::name`),
+    other than the instances in `exclude` (the objects')."""
     found = [
-        plant.GetModelInstanceByName(nm)
-        for nm in (plant.GetModelInstanceName(i) for i in _instances(plant))
-        if nm == name or nm.endswith(f"::{name}")
+        i
+        for i in _instances(plant)
+        if int(i) not in exclude and (plant.GetModelInstanceName(i) == name or plant.GetModelInstanceName(i).endswith(f"::{name}"))
     ]
     if len(found) != 1:
         raise HandError(f"finger {name}: {'no' if not found else len(found)} model instance{'s' if found else ''} named {name!r} or '...::{name}'")
@@ -177,10 +187,10 @@ def _instances(plant):
     return [ModelInstanceIndex(i) for i in range(plant.num_model_instances())]
 
 
-def describe_finger(plant, scene_graph, name: str) -> PlanarFinger:
+def describe_finger(plant, scene_graph, name: str, exclude=()) -> PlanarFinger:
     """Read finger `name` from the finalized plant and check it is a planar
     serial chain of at least two actuated revolute joints from a welded base."""
-    inst = finger_instance(plant, name)
+    inst = finger_instance(plant, name, exclude)
     joints = [plant.get_joint(j) for j in plant.GetJointIndices(inst)]
     moving = [j for j in joints if j.num_velocities() > 0]
     if any(not isinstance(j, RevoluteJoint) for j in moving):
@@ -263,7 +273,8 @@ def _check_chain(plant, ctx, f: PlanarFinger) -> None:
 
 def describe_hand(plant, scene_graph, grasp: Grasp, object_bodies) -> Hand:
     """The hand of `grasp` in the finalized plant (fingers named by the grasp)."""
-    fingers = tuple(describe_finger(plant, scene_graph, fc.finger) for fc in grasp.finger_contacts)
+    objects_ = {int(body.model_instance()) for body, _ in object_bodies}
+    fingers = tuple(describe_finger(plant, scene_graph, fc.finger, objects_) for fc in grasp.finger_contacts)
     objects = []
     for o, (body, joint) in zip(grasp.objects, object_bodies):
         objects.append(DiscObject(o.name, body, joint.position_start(), joint.velocity_start(), o.radius, o.mass))

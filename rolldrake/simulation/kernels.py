@@ -323,11 +323,12 @@ def patch_forces_and_slip(slots, bodies, pf, fn, slip, p_B, pdot_B, theta_dot, u
 
 @njit(cache=True, error_model="numpy")
 def check_sample(zeta, zeta_d, contacts, pad_s, pad_lo, pad_hi, divergence, slip_threshold, judge_contacts):
-    """The run monitor's checks of one logged sample, in order: a zeta error
-    above `divergence` or NaN (1); then, when judge_contacts: an unexpected
-    contact (2), a contact point off its pad (3), a contact without force (4),
-    one sliding faster than slip_threshold (5). Returns (code, index, value),
-    code 0 when all is well; `contacts` is the monitor's [f_normal, slip, unexpected]."""
+    """The run's checks of one logged sample, in order: a zeta error above
+    `divergence` or NaN (1); then, when judge_contacts: an unexpected contact
+    (2), a contact without force (4), a contact (with force) whose point is
+    off its pad (3), one sliding faster than slip_threshold (5). Returns
+    (code, index, value), code 0 when all is well; `contacts` is the
+    monitor's [f_normal, slip, unexpected]."""
     for i in range(zeta.size):
         e = abs(zeta[i] - zeta_d[i])
         if not e <= divergence:
@@ -338,12 +339,12 @@ def check_sample(zeta, zeta_d, contacts, pad_s, pad_lo, pad_hi, divergence, slip
     r = (contacts.size - 1) // 2
     if contacts[2 * r] > 0:
         return 2, 0, contacts[2 * r]
-    for j in range(k):
-        if pad_s[j] < pad_lo[j] or pad_s[j] > pad_hi[j]:
-            return 3, j, pad_s[j]
     for i in range(r):
         if contacts[i] <= 0.0:
             return 4, i, contacts[i]
+    for j in range(k):
+        if pad_s[j] < pad_lo[j] or pad_s[j] > pad_hi[j]:
+            return 3, j, pad_s[j]
     for i in range(r):
         if contacts[r + i] > slip_threshold:  # NaN (no contact seen) compares False
             return 5, i, contacts[r + i]

@@ -144,7 +144,8 @@ class Reference:
         t = self.eq26(x, desired, kp, kv)
         W = t["W"]
         f_0 = np.linalg.pinv(W) @ t["F"]
-        N = np.linalg.svd(W)[2][W.shape[0] :].T
+        _, sv, Vt = np.linalg.svd(W)
+        N = Vt[int(np.sum(sv > 1e-9 * sv[0])) :].T  # Ker W, also when W is rank deficient
         Minv = np.linalg.inv(t["M_B"])
         S = geom.D_O @ Minv @ geom.D_O.T
         # f = f_0 + N k; eq. 11: f_CO = C f + c, C = -S^-1 D_O M_B^-1 D_LB^T, c = S^-1 D_O M_B^-1 h_B

@@ -125,14 +125,18 @@ def row_solve(W, B):
 
 @njit(cache=True, error_model="numpy")
 def null_space(W):
-    """Orthonormal basis (columns) of Ker W for W of full row rank: modified
-    Gram-Schmidt with column pivoting on the projector I - W^T (W W^T)^-1 W."""
+    """Orthonormal basis (columns) of Ker W: modified Gram-Schmidt with
+    column pivoting on the projector P = I - W^T (W W^T + eps I)^-1 W
+    (`row_solve`), keeping directions while their norm in P exceeds 1e-6.
+    For W of full row rank that is n - rows columns; a rank-deficient W (a
+    grasp failing Condition 1, run with --force) keeps its larger kernel."""
     r, n = W.shape
-    P = -tmatmul(W, solve(matmul(W, W.T.copy()), W))
+    P = -tmatmul(W, row_solve(W, W))
     for i in range(n):
         P[i, i] += 1.0
-    N = np.zeros((n, n - r))
-    for k in range(n - r):
+    N = np.zeros((n, n))
+    k = 0
+    while k < n:
         best, jb = -1.0, 0
         for j in range(n):
             s = 0.0
@@ -140,6 +144,8 @@ def null_space(W):
                 s += P[i, j] * P[i, j]
             if s > best:
                 best, jb = s, j
+        if best < 1e-12:
+            break
         nrm = np.sqrt(best)
         for i in range(n):
             N[i, k] = P[i, jb] / nrm
@@ -149,4 +155,5 @@ def null_space(W):
                 d += N[i, k] * P[i, j]
             for i in range(n):
                 P[i, j] -= d * N[i, k]
-    return N
+        k += 1
+    return N[:, :k].copy()

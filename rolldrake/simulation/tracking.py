@@ -31,6 +31,7 @@ from .builders import (
     load_run_grasp,
     scene_bounds,
 )
+from .checks import RunChecks
 from .controller import RollingController
 from .estimator import ZetaEstimator
 from .hand import Hand
@@ -54,6 +55,7 @@ class TrackingSystem:
     estimator: ZetaEstimator
     controller: RollingController
     monitor: ContactMonitor
+    checks: RunChecks
     desired: object
     loggers: dict
     visualizer: object | None
@@ -72,7 +74,7 @@ def make_tracking_diagram(sc: Scenario, meshcat: Meshcat | None = None, force: b
     desired = add_desired_trajectory(builder, zeta_nominal, zeta, sc.moves, sc.duration)
     controller = add_rolling_controller(builder, plant, hand, grasp, estimator, desired.get_output_port(), sc, zeta)
     monitor = add_contact_monitor(builder, plant, scene_graph, hand, grasp, estimator)
-    add_run_checks(builder, plant, hand, estimator, desired.get_output_port(), monitor, zeta, sc)
+    checks = add_run_checks(builder, plant, hand, estimator, desired.get_output_port(), monitor, zeta, sc)
     loggers = add_loggers(
         builder,
         {
@@ -87,7 +89,9 @@ def make_tracking_diagram(sc: Scenario, meshcat: Meshcat | None = None, force: b
     visualizer = add_meshcat(builder, scene_graph, meshcat, scene_bounds(hand, grasp)) if meshcat is not None else None
     diagram = builder.Build()
     diagram.set_name("rolldrake_tracking")
-    return TrackingSystem(diagram, plant, scene_graph, hand, grasp, report, zeta, zeta_nominal, estimator, controller, monitor, desired, loggers, visualizer)
+    return TrackingSystem(
+        diagram, plant, scene_graph, hand, grasp, report, zeta, zeta_nominal, estimator, controller, monitor, checks, desired, loggers, visualizer
+    )
 
 
 def initial_plant_state(ts: TrackingSystem, sc: Scenario) -> np.ndarray:
@@ -98,7 +102,7 @@ def initial_plant_state(ts: TrackingSystem, sc: Scenario) -> np.ndarray:
         p_B = object_poses(ts.grasp, ts.zeta, ts.zeta_nominal + err)
         return initial_state(ts.plant, ts.hand, ts.grasp, p_B)
     except ValueError as e:
-        raise ScenarioError(f"{sc.source}: initial_error: {e}") from None
+        raise ScenarioError(f"{sc.source}: starting state (grasp, hand, initial_error): {e}") from None
 
 
 class ProgressBar:
@@ -168,7 +172,8 @@ def simulate_tracking(ts: TrackingSystem, sc: Scenario, progress: bool | None = 
     wall = time.perf_counter() - wall0
     times = ts.loggers["state"].FindLog(root).sample_times()
     if failure is None and (not len(times) or times[-1] < root.get_time() - 1e-9):
-        ts.diagram.ForcedPublish(root)  # a last sample at the end time
+        ts.diagram.ForcedPublish(root)  # a last sample at the end time, judged like the others
+        failure = ts.checks.failure(ts.checks.GetMyContextFromRoot(root))
     if progress:
         sys.stderr.write("\n")
     if ts.visualizer is not None:

@@ -50,6 +50,9 @@ def scenario_from_args(args):
     if args.hand:
         sc.hand = args.hand
     if args.joints is not None:
+        if args.hand:
+            raise ScenarioError("--joints: sets the fingers of a generated hand; --hand names a hand file")
+        sc.hand = ""  # --joints asks for a generated hand
         sc.generated_hand.joints = args.joints
     if args.move:
         sc.moves = []

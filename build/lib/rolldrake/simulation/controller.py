@@ -166,13 +166,13 @@ class RollingController(LeafSystem):
         rows, lows, N, f_0 = qp_constraints(*args, geom.D_O, geom.u, geom.n_O, self._mu, self._mu_O, f.min_normal, f.friction_margin)
         if N.shape[1] == 0:  # no internal force (I_I = 0): f_0 alone
             return np.zeros(2 * self._n) if np.all(lows <= 1e-9) else None
-        if self._qp is None:  # min |k|^2 s.t. rows k >= lows; built once, coefficients updated
+        if self._qp is None or self._qp[3] != N.shape[1]:  # min |k|^2 s.t. rows k >= lows; built once, coefficients updated
             prog = MathematicalProgram()
             k = prog.NewContinuousVariables(N.shape[1], "k")
             binding = prog.AddLinearConstraint(rows, lows, np.full(len(lows), np.inf), k)
             prog.AddQuadraticCost(2.0 * np.eye(N.shape[1]), np.zeros(N.shape[1]), k, is_convex=True)
-            self._qp = (prog, binding, np.full(len(lows), np.inf))
-        prog, binding, upper = self._qp
+            self._qp = (prog, binding, np.full(len(lows), np.inf), N.shape[1])
+        prog, binding, upper, _ = self._qp
         binding.evaluator().UpdateCoefficients(rows, lows, upper)
         result = self._qp_solver.Solve(prog)
         if not result.is_success():
