@@ -25,8 +25,12 @@ def test_version_and_python_dash_m():
 def test_wheel_in_a_fresh_venv_runs_analyze_and_track(tmp_path):
     """Build the wheel, install it (no dependencies: those are taken from this
     environment through a .pth file) into a new venv, and run from elsewhere."""
+    import shutil
+
+    src = tmp_path / "src"  # a copy, so that the build's own files stay out of the source tree
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(".git", ".venv", "out", "build", "dist", "*.egg-info", "__pycache__"))
     wheels = tmp_path / "wheels"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(wheels), str(ROOT)], check=True, capture_output=True)
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(wheels), str(src)], check=True, capture_output=True)
     (wheel,) = wheels.glob("rolldrake-*.whl")
     env_dir = tmp_path / "venv"
     venv.EnvBuilder(with_pip=False).create(env_dir)

@@ -1,7 +1,0 @@
-"""`python -m rolldrake` is the `rolldrake` command."""
-
-import sys
-
-from .cli import main
-
-sys.exit(main())
