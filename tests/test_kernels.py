@@ -10,7 +10,7 @@ import pytest
 
 from conftest import GRASPS
 from rolldrake.simulation.generated_hand import GeneratedHand
-from rolldrake.simulation.kernels import eq26, internal_world
+from rolldrake.simulation.kernels import internal_world
 from rolldrake.simulation.reference import Reference
 from rolldrake.simulation.scenario import Scenario, load_scenario
 from rolldrake.simulation.tracking import initial_plant_state, make_tracking_diagram

@@ -11,6 +11,7 @@ import numpy as np
 from pydrake.geometry import (
     AddCompliantHydroelasticProperties,
     AddContactMaterial,
+    AddRigidHydroelasticProperties,
     Box,
     Cylinder,
     ProximityProperties,
@@ -43,8 +44,6 @@ class ContactParameters:
 def proximity(contact: ContactParameters, mu: float, compliant_radius: float | None = None) -> ProximityProperties:
     """Proximity properties with friction mu (static = dynamic); compliant
     hydroelastic with the given radius' resolution, otherwise rigid."""
-    from pydrake.geometry import AddRigidHydroelasticProperties
-
     props = ProximityProperties()
     AddContactMaterial(contact.hunt_crossley_dissipation, contact.point_stiffness, CoulombFriction(mu, mu), props)
     if compliant_radius is None:
