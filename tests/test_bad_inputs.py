@@ -382,7 +382,7 @@ def test_bad_grasp_of_a_scenario_names_the_grasp_field(tmp_path, capsys, no_buil
     assert status == 2
     assert err.splitlines() == [err.strip()] and err.startswith(f"error: {p}: grasp: {g}: {field}: "), err
     status, _, err = _run(capsys, [command, "--grasp", str(g), "--out", str(tmp_path / "o")])
-    assert status == 2 and err.startswith(f"error: <command line>: --grasp: {g}: {field}: "), err
+    assert status == 2 and err.startswith(f"error: --grasp: {g}: {field}: "), err
 
 
 def test_diagram_refuses_bad_scenarios_in_one_line(tmp_path, capsys, no_build):

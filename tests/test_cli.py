@@ -117,3 +117,20 @@ def test_bad_flags_are_one_line_exit_2(argv, says, capsys):
         main(argv)
     err = capsys.readouterr().err
     assert e.value.code == 2 and len(err.strip().splitlines()) == 1 and err.startswith(says), err
+
+
+@pytest.mark.parametrize("argv,says", [
+    (["--duration", "0"], "error: --duration: must be > 0 and <= 100000 s, got 0"),
+    (["--duration", "inf"], "error: --duration: must be > 0 and <= 100000 s, got inf"),
+    (["--joints", "1"], "error: --joints: must be >= 2 and <= 10, got 1"),
+    (["--hand", "nofile.sdf"], "error: --hand: nofile.sdf: (file): cannot read file"),
+    (["--grasp", "nofile.yaml"], "error: --grasp: nofile.yaml: (file): cannot read file"),
+])
+def test_bad_flag_values_are_named_by_the_flag(argv, says, capsys, tmp_path, monkeypatch):
+    """A bad flag value names the flag, not the scenario file it overrides."""
+    from rolldrake.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["track", *argv, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and err.startswith(says), err

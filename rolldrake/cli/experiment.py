@@ -30,7 +30,7 @@ def cmd_experiment(args) -> int:
         validate_experiment,
         write_experiment_outputs,
     )
-    from ..simulation.scenario import ScenarioError, validate
+    from ..simulation.scenario import ScenarioError, check_flag, validate
 
     from ..simulation.tracking import clear_outputs
 
@@ -45,6 +45,7 @@ def cmd_experiment(args) -> int:
         if args.feed_forward:
             sc.eq28.feed_forward = True
         if args.duration is not None:
+            check_flag("--duration", "duration", args.duration)
             sc.duration = args.duration
             validate(sc)
             validate_experiment(sc)

@@ -32,7 +32,7 @@ def register(sub) -> None:
 def scenario_from_args(args):
     """The scenario of the command line: --scenario (the Fig. 6 run by
     default), or Scenario()'s plain defaults for --grasp alone, then the flags."""
-    from ..simulation.scenario import Move, Scenario, ScenarioError, load_scenario, validate
+    from ..simulation.scenario import Move, Scenario, ScenarioError, check_flag, load_scenario, validate
 
     if args.grasp and not args.scenario:
         sc = Scenario(grasp=args.grasp)
@@ -48,6 +48,7 @@ def scenario_from_args(args):
     if args.joints is not None:
         if args.hand:
             raise ScenarioError("--joints: sets the fingers of a generated hand; --hand names a hand file")
+        check_flag("--joints", "generated_hand.joints", args.joints)
         sc.hand = ""  # --joints asks for a generated hand
         sc.generated_hand.joints = args.joints
     if args.move:
@@ -62,6 +63,7 @@ def scenario_from_args(args):
             raise ScenarioError(f"--move: expected NAME=DELTA with a finite number, got {text!r}")
         sc.moves.append(Move(zeta=name.strip(), delta=delta, start=0.0, end=1.0))
     if args.duration is not None:
+        check_flag("--duration", "duration", args.duration)
         sc.duration = args.duration
     if args.move or args.duration is not None or args.joints is not None:
         validate(sc)
@@ -149,16 +151,17 @@ def load_inputs(args, force: bool):
     from ..simulation.scenario import ScenarioError, check_zeta_names
 
     sc = scenario_from_args(args)
-    field = "--grasp" if args.grasp else "grasp"
+    # a flag's value is named by the flag alone, a file's field by file and field
+    field = "--grasp" if args.grasp else f"{sc.source}: grasp"
     try:
         report = load_run_grasp(sc, force)[1]
     except GraspError as e:
-        raise ScenarioError(f"{sc.source}: {field}: {e}") from None
+        raise ScenarioError(f"{field}: {e}") from None
     if sc.hand:
         try:
             read_text(resolve(sc.hand), InputError)
         except InputError as e:
-            raise ScenarioError(f"{sc.source}: {'--hand' if args.hand else 'hand'}: {e}") from None
+            raise ScenarioError(f"{'--hand' if args.hand else f'{sc.source}: hand'}: {e}") from None
     zeta = report.motion.zeta
     for text, mv in zip(args.move, sc.moves):
         if mv.zeta not in zeta:

@@ -56,13 +56,17 @@ class ContactMonitor(LeafSystem):
 
     def _calc(self, context, output):
         results = self.contact_results_input.Eval(context)
-        fn, slip = np.zeros(self._k), np.full(self._k, -1.0)  # -1: no contact seen
+        k = self._k
+        out = np.zeros(2 * k + 1)  # [fn, slip, unexpected]
+        fn, slip = out[:k], out[k : 2 * k]
+        slip[:] = -1.0  # -1: no contact seen
         unexpected = 0
+        slots = self._slot
         for c in range(results.num_point_pair_contacts()):
             info = results.point_pair_contact_info(c)
-            slot = self._slot.get((int(info.bodyA_index()), int(info.bodyB_index())))
+            slot = slots.get((int(info.bodyA_index()), int(info.bodyB_index())))
             if slot is not None:
-                fn[slot] += abs(info.contact_force().dot(info.point_pair().nhat_BA_W))
+                fn[slot] += abs(info.contact_force() @ info.point_pair().nhat_BA_W)
                 slip[slot] = max(slip[slot], info.slip_speed())
             else:
                 unexpected += 1
@@ -80,7 +84,8 @@ class ContactMonitor(LeafSystem):
             g = self.geometry_input.Eval(context)
             patch_forces_and_slip(slots, bodies, pf, fn, slip, g.p_B, g.pdot_B, g.theta_dot, g.u, g.o, self._start, g.n_O)
         slip[slip < 0] = np.nan
-        output.SetFromVector(np.r_[fn, slip, unexpected])
+        out[2 * k] = unexpected
+        output.SetFromVector(out)
 
     def unexpected_contacts(self, results) -> list[str]:
         """Names of the body pairs in contact (in these ContactResults) that

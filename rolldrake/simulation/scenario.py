@@ -175,6 +175,15 @@ def _fields(schema) -> list[tuple[str, object]]:
     return [(f.name, f.type) for f in schema.__fields__]
 
 
+def check_flag(flag: str, key: str, value: float) -> None:
+    """A command-line value overriding scenario field `key` is in the field's
+    range (RANGES); ScenarioError naming the flag otherwise."""
+    lo, hi, lo_open = RANGES[key]
+    unit = " s" if key == "duration" else ""
+    if not (math.isfinite(value) and (lo < value if lo_open else lo <= value) and value <= hi):
+        raise ScenarioError(f"{flag}: must be {'>' if lo_open else '>='} {lo:g} and <= {hi:g}{unit}, got {value:g}")
+
+
 def check_data(data, schema, source: str, where: str = "", pattern: str = "") -> None:
     """The plain YAML data of a scenario (or part of one) has the schema's
     fields, each of its type and in its range (RANGES, CHOICES, MAX_ENTRIES);
