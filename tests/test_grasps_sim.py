@@ -245,3 +245,19 @@ def test_joints_flag_means_a_generated_hand(tmp_path):
     out = subprocess.run([sys.executable, "-m", "rolldrake", "track", "--joints", "3", "--duration", "0.05", "--out", str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
     assert out.returncode == 0, out.stderr
     assert __import__("json").loads((tmp_path / "summary.json").read_text())["hand"] == "generated (3 joints per finger)"
+
+
+def test_small_light_discs_track_with_the_plain_default_sampling():
+    """Section IX's discs (1 cm, 10 g) with a generated hand: Scenario()'s
+    plain default evaluates eq. 25 at every plant step and the run tracks;
+    sampled at 250 Hz the left disc's rotation grows until it diverges
+    (docs/assumptions.md, "No sampling by default for other grasps")."""
+    sc = Scenario(grasp=str(GRASPS / "sec9.yaml"), moves=[Move("right.y", 0.001, 0.0, 1.0)], duration=0.2)
+    assert sc.control_period == 0.0
+    r = simulate_tracking(make_tracking_diagram(sc, None), sc, progress=False)
+    assert r.failure is None
+    assert max(abs(e) for n, e in r.summary["final_error"].items() if not n.endswith("phi")) < 1e-4
+    assert abs(r.summary["final_error"]["left.phi"]) < 2e-3
+    sc.control_period = 0.004
+    r = simulate_tracking(make_tracking_diagram(sc, None), sc, progress=False)
+    assert r.failure is not None and r.failure.startswith("diverged")

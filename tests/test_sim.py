@@ -178,10 +178,10 @@ def test_qp_period_must_be_a_multiple_of_the_control_period(tmp_path):
     from rolldrake.simulation.scenario import ScenarioError
 
     p = tmp_path / "qp.yaml"
-    p.write_text("internal_force: {period: 0.021}\n")
+    p.write_text("internal_force: {period: 0.021}\ncontrol_period: 0.004\n")
     with pytest.raises(ScenarioError, match=r"qp.yaml: internal_force.period: must be a multiple of control_period \(0.004\), got 0.021$"):
         load_scenario(p)
-    p.write_text("internal_force: {period: 0.021}\ncontrol_period: 0.0\n")  # eq. 25 unsampled: the QP has its own event
+    p.write_text("internal_force: {period: 0.021}\n")  # eq. 25 unsampled (the default): the QP has its own event
     assert load_scenario(p).internal_force.period == 0.021
 
 

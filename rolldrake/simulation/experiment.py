@@ -65,6 +65,7 @@ class ExperimentScenario(Scenario):
     hand: str = "package://rolldrake/hand_sec9.sdf"
     servo: Servo = field(default_factory=Servo)
     eq28: Eq28 = field(default_factory=Eq28)
+    control_period: float = 0.008  # the eq. 28 command is sampled (125 Hz) and held
     # the run's final errors are judged against these (m, rad)
     tolerance: float = 0.0005
     tolerance_angle: float = 0.005

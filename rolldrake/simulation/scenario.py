@@ -103,8 +103,10 @@ class Scenario:
     gravity: list[float] = field(default_factory=lambda: [0.0, -9.81, 0.0])
     plant: MultibodyPlantConfig = field(default_factory=default_plant)
     # 0: eq. 25 is evaluated at every plant step (no delay); > 0: sampled
-    # every control_period s and held
-    control_period: float = 0.004
+    # every control_period s and held. 0 by default, for any grasp: small,
+    # light objects diverge with even a one-step delay (docs/assumptions.md,
+    # "Sampling"); models/scenarios/fig6.yaml samples at 250 Hz
+    control_period: float = 0.0
     log_period: float = 0.008
     # a run fails (non-zero exit) when a contact carries no force, slips
     # faster than this, or a zeta error exceeds divergence_error
