@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Benchmark of the tracking run (run by hand):  python bench/track.py [--repeat N]
+"""Benchmark of the tracking run (run by hand):  python bench/track.py [--repeat N] [--per-call]
 
 1. In one run, interleaved, for point and hydroelastic contact: the time
    (CPU time of the process, which a busy virtual machine disturbs less than
@@ -12,7 +12,10 @@
 2. Warm per-call cost (median) of the estimator, the controller, the squeeze
    QP and the contact monitor for grasps of growing m and n: the Fig. 6 grasp
    with its SDF hand, one disc held by three fingers, Fig. 3(c) with
-   three-joint fingers, and chains of 2 to 6 discs held by two fingers each.
+   three-joint fingers, and chains of 2 to 6 discs held by two fingers each;
+   and of the controller's M, C v, tau_g: Drake's SetPositionsAndVelocities
+   + CalcMassMatrix + CalcBiasTerm + CalcGravityGeneralizedForces against
+   the compiled `planar_dynamics.PlanarDynamics`.
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 from conftest import chain_grasp_dict  # noqa: E402
 from rolldrake.simulation.builders import add_plant_with_hand_and_objects, load_run_grasp  # noqa: E402
 from rolldrake.simulation.generated_hand import GeneratedHand  # noqa: E402
+from rolldrake.simulation.planar_dynamics import PlanarDynamics  # noqa: E402
 from rolldrake.simulation.scenario import Move, Scenario, load_scenario  # noqa: E402
 from rolldrake.simulation.tracking import make_simulator, make_tracking_diagram  # noqa: E402
 
@@ -102,6 +106,12 @@ def per_call(sc, repeat=2000) -> dict:
     desired = c.desired_input.Eval(c_ctx)
     m_ctx = ts.monitor.GetMyContextFromRoot(root)
     m_out = ts.monitor.contacts_output.Allocate().get_mutable_value()
+    plant, p_ctx = ts.plant, ts.plant.CreateDefaultContext()
+    compiled = PlanarDynamics(plant, ts.hand)
+
+    def drake_dynamics():
+        plant.SetPositionsAndVelocities(p_ctx, x)
+        return plant.CalcMassMatrix(p_ctx), plant.CalcBiasTerm(p_ctx), plant.CalcGravityGeneralizedForces(p_ctx)
 
     def med(fn, n=repeat):
         for _ in range(50):
@@ -121,6 +131,8 @@ def per_call(sc, repeat=2000) -> dict:
         "controller": med(lambda: c.tau(c_ctx)),
         "squeeze QP": med(lambda: c.internal_force_qp(x, geom, desired), repeat // 10),
         "monitor": med(lambda: ts.monitor._calc(m_ctx, m_out)),
+        "Drake dyn": med(drake_dynamics),
+        "compiled dyn": med(lambda: compiled(x)),
     }
 
 
@@ -133,7 +145,14 @@ def variant(sc, control_period, log_period):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--per-call", action="store_true", help="only the per-call table (part 2)")
     args = ap.parse_args()
+    if not args.per_call:
+        runs_table(args)
+    per_call_table()
+
+
+def runs_table(args):
     print(f"1 s simulated; medians of {args.repeat} interleaved runs; ratio = median of per-run ratios to the PD floor")
     print(f"{'contact':<13} {'run':<34} {'wall [s]':>8} {'ratio':>6} {'x real time':>11}")
     for model in ("point", "hydroelastic"):
@@ -162,8 +181,11 @@ def main():
         for name in runs:
             wall = statistics.median(walls[name])
             print(f"{model:<13} {name:<34} {wall:>8.3f} {statistics.median(ratios[name]):>6.2f} {1 / wall:>11.2f}", flush=True)
+
+
+def per_call_table():
     print("\nper call, median, warm, point contact [us]")
-    print(f"{'grasp':<26} {'m':>2} {'n':>2} {'joints':>6} {'estimator':>9} {'controller':>10} {'squeeze QP':>10} {'monitor':>8}")
+    print(f"{'grasp':<26} {'m':>2} {'n':>2} {'joints':>6} {'estimator':>9} {'controller':>10} {'squeeze QP':>10} {'monitor':>8} {'Drake dyn':>9} {'compiled dyn':>12}")
     tmp = Path(tempfile.mkdtemp())
     cases = {"Fig. 6 (SDF hand)": load_scenario(), "disc3 (3 fingers)": Scenario(grasp=str(ROOT / "models/grasps/disc3.yaml")),
              "Fig. 3(c), 3 joints": Scenario(grasp=str(ROOT / "models/grasps/fig3c.yaml"), generated_hand=GeneratedHand(joints=3))}  # fmt: skip
@@ -173,7 +195,7 @@ def main():
         cases[f"chain of {m}"] = Scenario(grasp=str(p), moves=[Move("d0.y", 0.0)])
     for name, sc in cases.items():
         r = per_call(sc)
-        print(f"{name:<26} {r['m']:>2} {r['n']:>2} {r['joints']:>6} {r['estimator']:>9.1f} {r['controller']:>10.1f} {r['squeeze QP']:>10.1f} {r['monitor']:>8.1f}", flush=True)
+        print(f"{name:<26} {r['m']:>2} {r['n']:>2} {r['joints']:>6} {r['estimator']:>9.1f} {r['controller']:>10.1f} {r['squeeze QP']:>10.1f} {r['monitor']:>8.1f} {r['Drake dyn']:>9.1f} {r['compiled dyn']:>12.1f}", flush=True)
 
 
 if __name__ == "__main__":

@@ -37,85 +37,80 @@ REVOLUTE, PLANAR = 0, 1
 
 
 @njit(cache=True, error_model="numpy")
-def planar_dynamics(x, nq, nv, parent, kind, qi, vi, X_PF, mass, com, I_c, mass_g, com_g, g):
-    """(M, C v, tau_g) at state x = [q, v] in the plant's velocity order.
+def planar_dynamics(x, nq, ints, floats, g):
+    """[M; C v; tau_g] ((n_v + 2) x n_v) at state x = [q, v], in the
+    plant's velocity order (one array: each returned array adds about a
+    microsecond to a numba call).
 
-    Groups i in topological order; parent[i] (-1: the world) carries joint i's
-    frame F_i at X_PF[i] = (x, y, angle) in the parent's moving frame M_p;
-    kind[i] REVOLUTE: M_i = F_i Rz(q[qi]); PLANAR (Drake's PlanarJoint, a
-    disc; its parent must be the world): M_i = F_i T(q[qi], q[qi+1])
-    Rz(q[qi+2]), v = (x_dot, y_dot, theta_dot) in F_i. com[i] is c_i in
-    M_i; mass_g, com_g the same for the bodies gravity acts on. A point P
-    of group i: v_P = v_Mi + w_i perp(r), bias acceleration a_P = a_Mi -
-    w_i^2 r (r = P - M_i; planar angular accelerations have no bias).
-    Positions do not enter (translation invariance), only angles th_i."""
-    L = parent.size
+    Groups i in topological order, ints[i] = (parent, kind, qi, vi, nd,
+    cols[0 .. nd-1]), floats[i] = (X_PF (3), mass, com (2), I_c, mass_g,
+    com_g (2)). parent[i] (-1: the world) carries joint i's frame F_i at
+    X_PF[i] = (x, y, angle) in the parent's moving frame M_p; kind REVOLUTE:
+    M_i = F_i Rz(q[qi]); PLANAR (Drake's PlanarJoint, a disc; its parent
+    must be the world): M_i = F_i T(q[qi], q[qi+1]) Rz(q[qi+2]), v =
+    (x_dot, y_dot, theta_dot) in F_i. cols: the nd velocities group i's
+    motion depends on (the parent's cols, then its own); com is c_i in M_i;
+    mass_g, com_g the same for the bodies gravity acts on. A point P of
+    group i: v_P = v_Mi + w_i perp(r), bias acceleration a_P = a_Mi - w_i^2 r
+    (r = P - M_i; planar angular accelerations have no bias). Positions do
+    not enter (translation invariance), only the angles th_i."""
+    L, D = ints.shape[0], ints.shape[1] - 5
+    nv = x.size - nq
     q, v = x[:nq], x[nq:]
     th = np.empty(L)
-    Jw = np.zeros((L, nv))
-    Jp = np.zeros((L, 2, nv))
-    w = np.zeros(L)
-    ab = np.zeros((L, 2))
-    M = np.zeros((nv, nv))
-    Cv = np.zeros(nv)
-    tau_g = np.zeros(nv)
+    w = np.empty(L)
+    ab = np.empty((L, 2))
+    Jw = np.zeros((L, D))  # d(angle)/dv[cols]
+    Jp = np.zeros((L, 2, D))  # d(M_i origin)/dv[cols]
+    out = np.zeros((nv + 2, nv))
     for i in range(L):
-        a = parent[i]
-        # frame F_i (fixed on the parent)
+        a, n, j = ints[i, 0], ints[i, 4], ints[i, 3]
+        cols = ints[i, 5:]
         if a < 0:
-            thF, abx, aby = X_PF[i, 2], 0.0, 0.0
-        else:
+            thF, abx, aby, na = floats[i, 2], 0.0, 0.0, 0
+        else:  # F_i fixed on the parent at r = R(th_a) X_PF[i, :2]
             c, s = np.cos(th[a]), np.sin(th[a])
-            rx, ry = c * X_PF[i, 0] - s * X_PF[i, 1], s * X_PF[i, 0] + c * X_PF[i, 1]
-            thF, wF = th[a] + X_PF[i, 2], w[a]
+            rx, ry = c * floats[i, 0] - s * floats[i, 1], s * floats[i, 0] + c * floats[i, 1]
+            thF, wF, na = th[a] + floats[i, 2], w[a], ints[a, 4]
             abx, aby = ab[a, 0] - wF * wF * rx, ab[a, 1] - wF * wF * ry
-            for k in range(nv):
-                Jw[i, k] = Jw[a, k]
-                Jp[i, 0, k] = Jp[a, 0, k] - ry * Jw[a, k]
-                Jp[i, 1, k] = Jp[a, 1, k] + rx * Jw[a, k]
-        j = vi[i]
-        if kind[i] == REVOLUTE:
-            th[i] = thF + q[qi[i]]
-            Jw[i, j] += 1.0
-            ab[i, 0], ab[i, 1] = abx, aby
+            for d in range(na):
+                Jw[i, d] = Jw[a, d]
+                Jp[i, 0, d] = Jp[a, 0, d] - ry * Jw[a, d]
+                Jp[i, 1, d] = Jp[a, 1, d] + rx * Jw[a, d]
+        if ints[i, 1] == REVOLUTE:
+            th[i] = thF + q[ints[i, 2]]
+            Jw[i, na] = 1.0
         else:
             c, s = np.cos(thF), np.sin(thF)
-            th[i] = thF + q[qi[i] + 2]
-            Jp[i, 0, j] += c
-            Jp[i, 1, j] += s
-            Jp[i, 0, j + 1] -= s
-            Jp[i, 1, j + 1] += c
-            Jw[i, j + 2] += 1.0
-            ab[i, 0], ab[i, 1] = abx, aby  # F_i is fixed in the world: no bias
+            th[i] = thF + q[ints[i, 2] + 2]
+            Jp[i, 0, 0], Jp[i, 1, 0], Jp[i, 0, 1], Jp[i, 1, 1] = c, s, -s, c
+            Jw[i, 2] = 1.0
+        ab[i, 0], ab[i, 1] = abx, aby
         wi = 0.0
-        for k in range(nv):
-            wi += Jw[i, k] * v[k]
+        for d in range(n):
+            wi += Jw[i, d] * v[cols[d]]
         w[i] = wi
-        # centre of mass c_i
+        # centre of mass c_i at r from M_i
         c, s = np.cos(th[i]), np.sin(th[i])
-        rx, ry = c * com[i, 0] - s * com[i, 1], s * com[i, 0] + c * com[i, 1]
-        acx, acy = ab[i, 0] - wi * wi * rx, ab[i, 1] - wi * wi * ry
-        m, Ii = mass[i], I_c[i]
-        for k in range(nv):
-            jk0 = Jp[i, 0, k] - ry * Jw[i, k]
-            jk1 = Jp[i, 1, k] + rx * Jw[i, k]
-            Cv[k] += m * (jk0 * acx + jk1 * acy)
-            if Jw[i, k] == 0.0 and jk0 == 0.0 and jk1 == 0.0:
-                continue
-            for l in range(k, nv):
-                jl0 = Jp[i, 0, l] - ry * Jw[i, l]
-                jl1 = Jp[i, 1, l] + rx * Jw[i, l]
-                M[k, l] += m * (jk0 * jl0 + jk1 * jl1) + Ii * Jw[i, k] * Jw[i, l]
+        rx, ry = c * floats[i, 4] - s * floats[i, 5], s * floats[i, 4] + c * floats[i, 5]
+        acx, acy = abx - wi * wi * rx, aby - wi * wi * ry
+        m, Ii = floats[i, 3], floats[i, 6]
+        for d in range(n):
+            jd0 = Jp[i, 0, d] - ry * Jw[i, d]
+            jd1 = Jp[i, 1, d] + rx * Jw[i, d]
+            out[nv, cols[d]] += m * (jd0 * acx + jd1 * acy)
+            for e in range(n):
+                je0 = Jp[i, 0, e] - ry * Jw[i, e]
+                je1 = Jp[i, 1, e] + rx * Jw[i, e]
+                out[cols[d], cols[e]] += m * (jd0 * je0 + jd1 * je1) + Ii * Jw[i, d] * Jw[i, e]
         # gravity on the bodies it acts on: J_P^T g = Jp^T g + Jw^T (perp(r) . g)
-        if mass_g[i] != 0.0:
-            rx, ry = c * com_g[i, 0] - s * com_g[i, 1], s * com_g[i, 0] + c * com_g[i, 1]
+        mg = floats[i, 7]
+        if mg != 0.0:
+            rx, ry = c * floats[i, 8] - s * floats[i, 9], s * floats[i, 8] + c * floats[i, 9]
             mom = -ry * g[0] + rx * g[1]
-            for k in range(nv):
-                tau_g[k] += mass_g[i] * (Jp[i, 0, k] * g[0] + Jp[i, 1, k] * g[1] + Jw[i, k] * mom)
-    for k in range(nv):
-        for l in range(k):
-            M[k, l] = M[l, k]
-    return M, Cv, tau_g
+            for d in range(n):
+                out[nv + 1, cols[d]] += mg * (Jp[i, 0, d] * g[0] + Jp[i, 1, d] * g[1] + Jw[i, d] * mom)
+    return out
 
 
 @dataclass(frozen=True)
@@ -135,8 +130,21 @@ class PlanarGroups:
     com_g: np.ndarray
     g: np.ndarray
 
-    def args(self):
-        return (self.parent, self.kind, self.qi, self.vi, self.X_PF, self.mass, self.com, self.I_c, self.mass_g, self.com_g, self.g)
+    def packed(self):
+        """(ints, floats, g) for `planar_dynamics`."""
+        L = self.parent.size
+        cols = [[] for _ in range(L)]
+        for i in range(L):
+            own = [self.vi[i]] if self.kind[i] == REVOLUTE else [self.vi[i] + k for k in range(3)]
+            cols[i] = (cols[self.parent[i]] if self.parent[i] >= 0 else []) + own
+        D = max(len(c) for c in cols)
+        table = np.zeros((L, D), np.int64)
+        for i, c in enumerate(cols):
+            table[i, : len(c)] = c
+        nd = [len(c) for c in cols]
+        ints = np.ascontiguousarray(np.column_stack([self.parent, self.kind, self.qi, self.vi, nd, table]), np.int64)
+        floats = np.ascontiguousarray(np.column_stack([self.X_PF, self.mass, self.com, self.I_c, self.mass_g, self.com_g]), float)
+        return ints, floats, np.ascontiguousarray(self.g, float)
 
 
 def _inertia(plant, ctx, frame, bodies):
@@ -217,11 +225,14 @@ class PlanarDynamics:
         self.name = name or "with fingers " + ", ".join(f.name for f in hand.fingers)
         self.groups = extract_groups(plant, hand, self.name) if groups is None else groups
         self._nq, self._nv = plant.num_positions(), plant.num_velocities()
-        self._args = self.groups.args()
+        self._ints, self._floats, self._g = self.groups.packed()
         self.check(plant, hand, check_states)
 
     def __call__(self, x):
-        return planar_dynamics(np.asarray(x, float), self._nq, self._nv, *self._args)
+        """(M, C v, tau_g) at x = [q, v] (contiguous row views of one array)."""
+        out = planar_dynamics(x, self._nq, self._ints, self._floats, self._g)
+        nv = self._nv
+        return out[:nv], out[nv], out[nv + 1]
 
     def check(self, plant, hand: Hand, states: int = 4, seed: int = 0) -> None:
         """Raise HandError (one line) unless M, C v and tau_g agree with the
