@@ -194,19 +194,28 @@ def test_the_check_refuses_a_wrong_model(field, term):
 
 
 def test_drop_in_for_the_controller_gives_the_same_torque():
-    """RollingController with its _dynamics replaced by PlanarDynamics
-    computes the same eq. 25 torque at a state of the Fig. 6 run."""
+    """RollingController computes the same eq. 25 torque at a state of the
+    Fig. 6 run with its _dynamics from PlanarDynamics as with the plant's
+    three calls (before and after controller.py switches to it)."""
     from rolldrake.simulation.tracking import make_simulator, make_tracking_diagram
 
     sc = load_scenario()
     ts = make_tracking_diagram(sc, None)
     sim = make_simulator(ts, sc)
     sim.AdvanceTo(0.02)
-    c = ts.controller
-    ctx = c.GetMyContextFromRoot(sim.get_context())
+    c, plant = ts.controller, ts.plant
+    ctx, p_ctx = c.GetMyContextFromRoot(sim.get_context()), plant.CreateDefaultContext()
+
+    def drake_dynamics(x):
+        plant.SetPositionsAndVelocities(p_ctx, x)
+        return plant.CalcMassMatrix(p_ctx), plant.CalcBiasTerm(p_ctx), plant.CalcGravityGeneralizedForces(p_ctx)
+
     x = c.state_input.Eval(ctx)
-    want_dyn, want_tau = c._dynamics(x), c.tau(ctx)
-    c._dynamics = PlanarDynamics(ts.plant, ts.hand)
+    c._dynamics = drake_dynamics
+    want_dyn, want_tau = drake_dynamics(x), c.tau(ctx).copy()
+    c._dynamics = PlanarDynamics(plant, ts.hand)
     for a, b in zip(c._dynamics(x), want_dyn):
         assert relative_error(a, b, want_dyn[0]) < RTOL
-    assert np.allclose(c.tau(ctx), want_tau, rtol=1e-8, atol=1e-12 * np.abs(want_tau).max())
+    tau = c.tau(ctx)
+    assert np.abs(want_tau).max() > 1e-3
+    assert np.allclose(tau, want_tau, rtol=0, atol=1e-9 * np.abs(want_tau).max())

@@ -236,8 +236,8 @@ class PlanarDynamics:
 
     def check(self, plant, hand: Hand, states: int = 4, seed: int = 0) -> None:
         """Raise HandError (one line) unless M, C v and tau_g agree with the
-        plant's to CHECK_RTOL (`relative_error`) at
-        `states` random states: joint angles within limits, v ~ N(0, 3)."""
+        plant's to CHECK_RTOL (`relative_error`) at `states` random
+        states: joint angles within limits, v ~ N(0, 3^2)."""
         ctx = plant.CreateDefaultContext()
         for x in random_states(plant, hand, np.random.default_rng(seed), states, 3.0):
             plant.SetPositionsAndVelocities(ctx, x)
@@ -256,7 +256,8 @@ def relative_error(a, b, M) -> float:
     """max |a - b| over max |b| after scaling by d = diag(M)^-1/2 (a, b:
     d (.) d for matrices, d (.) for vectors), so that a light finger's entries
     count as much as a heavy disc's; the absolute scaled error when b is 0."""
-    d = 1.0 / np.sqrt(np.diag(M))
+    diag = np.diag(M)
+    d = 1.0 / np.sqrt(np.where(diag > 0, diag, max(diag.max(initial=0.0), 1e-300)))
     a, b = np.asarray(a), np.asarray(b)
     if b.ndim == 2:
         a, b = d[:, None] * a * d, d[:, None] * b * d
