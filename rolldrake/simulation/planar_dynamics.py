@@ -64,7 +64,7 @@ def planar_dynamics(x, nq, ints, floats, g):
     Jp = np.zeros((L, 2, D))  # d(M_i origin)/dv[cols]
     out = np.zeros((nv + 2, nv))
     for i in range(L):
-        a, n, j = ints[i, 0], ints[i, 4], ints[i, 3]
+        a, n = ints[i, 0], ints[i, 4]
         cols = ints[i, 5:]
         if a < 0:
             thF, abx, aby, na = floats[i, 2], 0.0, 0.0, 0
