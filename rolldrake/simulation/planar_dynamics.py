@@ -192,7 +192,7 @@ def extract_groups(plant, hand: Hand, name: str) -> PlanarGroups:
         X_PF = planar(plant.CalcRelativeTransform(ctx, plant.world_frame(), j.frame_on_parent()))
         welded = {int(b.index()) for b in plant.GetBodiesWeldedTo(plant.world_body())}
         if X_PF is None or int(j.parent_body().index()) not in welded:
-            raise HandError(f"hand {name}: object {o.name}: its PlanarJoint must be in the world x-y plane")
+            raise HandError(f"hand {name}: object {o.name}: its PlanarJoint must hang from the world (or a body welded to it) in the world x-y plane")
         group(j, PLANAR, -1, X_PF)
     covered = {v for r in rows for v in range(r[4], r[4] + (3 if r[2] == PLANAR else 1))}
     for v in range(plant.num_velocities()):
