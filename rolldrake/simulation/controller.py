@@ -1,6 +1,7 @@
 """The object-motion controller of eqs. 25-26 as a LeafSystem, for any planar
 grasp and fingers of any number of joints, with the internal-force command
-f_int = N_B k_B chosen by a QP (MathematicalProgram).
+f_int = N_B k_B chosen by a QP (compiled, `qp.py`; the MathematicalProgram
+form is `reference.squeeze_qp_reference`).
 
     tau = J_F^T (B^T D_LB^T)^+ F + J_F^T N_B k_B                       (25)
     F   = Mbar_B (zeta_dd_d - K_V dzeta_dot - K_P dzeta) + hbar_B     (26)
@@ -14,19 +15,19 @@ M, C v and tau_g come from the plant; the arithmetic is compiled
 Each control step (every control_period, held) first updates the squeeze when
 it is due (every internal_force.period), then computes the torque with it.
 Per-run data (squeeze, held torque, starting posture, QP failures) is the
-Context's discrete state; the system keeps only scratch (a plant context, the
-QP program) that is rewritten before each use.
+Context's discrete state; the system keeps only scratch (a plant context)
+that is rewritten before each use.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.solvers import ClarabelSolver, MathematicalProgram
 from pydrake.systems.framework import LeafSystem
 
 from .hand import Hand
-from .kernels import contact_components, eq25_tau, eq26, qp_constraints
+from .kernels import eq25_tau, eq26
+from .qp import OPTIMAL, squeeze_qp
 from .scenario import InternalForce, SelfMotion
 
 
@@ -78,7 +79,6 @@ class RollingController(LeafSystem):
         self.internal_force_output = self.DeclareStateOutputPort("internal_force", self._f_int)
         # initialization: the starting posture, the first squeeze, then the first tau that uses it
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
-        self._qp, self._qp_solver = None, ClarabelSolver()
         squeeze = f"internal-force QP: k_B every {internal_force.period:g} s" if internal_force.mode == "qp" else "k_B = 0 (no internal-force QP)"
         self.diagram_note = "τ = J_Fᵀ (BᵀD_LBᵀ)⁺ F + J_Fᵀ N_B k_B (eq. 25)\nF = M̄_B (ζ̈_d − K_V δζ̇ − K_P δζ) + h̄_B (eq. 26)\n" + squeeze
 
@@ -168,28 +168,12 @@ class RollingController(LeafSystem):
         return self._qp_solve(self._eq26_args(x, geom, desired), geom)
 
     def _qp_solve(self, args, geom):
+        """N_B k_B's (normal, tangential) components per finger contact from
+        one compiled call (`qp.squeeze_qp`: eq. 11 and cone rows, the cost,
+        the Goldfarb-Idnani solve), or None when the QP has no solution."""
         f = self._force
-        rows, lows, N, f_0, trows, toffs = qp_constraints(
-            *args, geom.D_O, geom.u, geom.n_O, self._mu, self._mu_O, f.min_normal, f.friction_margin
+        local, status = squeeze_qp(
+            *args, geom.D_O, geom.u, geom.n_O, self._mu, self._mu_O,
+            float(f.min_normal), float(f.friction_margin), float(f.tangential_weight),
         )  # fmt: skip
-        n_k = N.shape[1]
-        if n_k == 0:  # no internal force (I_I = 0): f_0 alone
-            return np.zeros(2 * self._n) if np.all(lows <= 1e-9) else None
-        if self._qp is None or self._qp[4] != n_k:  # built once, coefficients updated
-            prog = MathematicalProgram()
-            k = prog.NewContinuousVariables(n_k, "k")
-            binding = prog.AddLinearConstraint(rows, lows, np.full(len(lows), np.inf), k)
-            cost = prog.AddQuadraticCost(2.0 * np.eye(n_k), np.zeros(n_k), k, is_convex=True)
-            self._qp = (prog, binding, cost, np.full(len(lows), np.inf), n_k)
-        prog, binding, cost, upper, _ = self._qp
-        binding.evaluator().UpdateCoefficients(rows, lows, upper)
-        # |k|^2 + w_t |f_t|^2, f_t = trows k + toffs: the tangential force of every contact
-        w_t = f.tangential_weight
-        cost.evaluator().UpdateCoefficients(
-            2.0 * (np.eye(n_k) + w_t * trows.T @ trows), 2.0 * w_t * trows.T @ toffs, w_t * toffs @ toffs, True
-        )  # fmt: skip
-        result = self._qp_solver.Solve(prog)
-        if not result.is_success():
-            return None
-        return contact_components(N @ result.get_x_val(), geom.u)
-
+        return local if status == OPTIMAL else None

@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.solvers import MathematicalProgram, Solve
+from pydrake.solvers import ClarabelSolver, MathematicalProgram, Solve, SolverOptions
 
 from ..analysis.constraints import contact_block
 from ..analysis.grasp import Grasp
 from ..analysis.motion import selection_matrix
 from .estimator import GraspGeometry
 from .hand import Hand
+from .kernels import contact_components
 
 
 class Reference:
@@ -171,3 +172,30 @@ class Reference:
             prog.AddQuadraticCost(2.0 * tangential_weight * T.T @ T, 2.0 * tangential_weight * T.T @ t0, k, is_convex=True)
         result = Solve(prog)
         return N @ result.GetSolution(k) if result.is_success() else None
+
+
+def squeeze_qp_reference(rows, lows, N, trows, toffs, u, tangential_weight, tol=None):
+    """The controller's squeeze QP as a MathematicalProgram (the formulation
+    `qp.squeeze_qp` replaces): k_B minimizing |k_B|^2 + w_t |T k_B + t|^2
+    subject to rows k_B >= lows, from `kernels.qp_constraints`' (rows, lows,
+    N_B, f_0, T, t), solved by ClarabelSolver (its default tolerances, as the
+    controller used it, or gap, feasibility and KKT tolerances `tol`). Returns
+    the (normal, tangential) components of N_B k_B per finger contact, or
+    None when the solver reports no solution. With Ker W = {0}: zero if
+    f_0 alone meets the rows (to 1e-9), else None."""
+    n_k = N.shape[1]
+    if n_k == 0:  # no internal force (I_I = 0): f_0 alone
+        return np.zeros(2 * len(u)) if np.all(lows <= 1e-9) else None
+    prog = MathematicalProgram()
+    k = prog.NewContinuousVariables(n_k, "k")
+    prog.AddLinearConstraint(rows, lows, np.full(len(lows), np.inf), k)
+    w_t = tangential_weight
+    prog.AddQuadraticCost(2.0 * (np.eye(n_k) + w_t * trows.T @ trows), 2.0 * w_t * trows.T @ toffs, w_t * toffs @ toffs, k, is_convex=True)  # fmt: skip
+    solver, options = ClarabelSolver(), SolverOptions()
+    if tol is not None:
+        for name in ("tol_gap_abs", "tol_gap_rel", "tol_feas", "tol_ktratio"):
+            options.SetOption(solver.solver_id(), name, tol)
+    result = solver.Solve(prog, None, options)
+    if not result.is_success():
+        return None
+    return contact_components(N @ result.GetSolution(k), np.asarray(u, float))
