@@ -275,3 +275,31 @@ def test_controller_squeeze_reports_infeasible_as_none():
     assert c.internal_force_qp(x, geom, desired) is None
     assert squeeze_qp_reference(rows, lows, N, T, toff, geom.u, f.tangential_weight) is None
     c._force = f
+
+
+def test_fig6_run_is_the_same_with_the_mathematical_program(monkeypatch):
+    """0.3 s of the Fig. 6 run with the compiled squeeze and with the
+    MathematicalProgram + Clarabel one (the controller before the compiled
+    solver): the same zeta to 1e-9 and squeezes to Clarabel's tolerance."""
+    from rolldrake.simulation.controller import RollingController
+    from rolldrake.simulation.tracking import simulate_tracking
+
+    def clarabel(self, args, geom):
+        f = self._force
+        rows, lows, N, _, T, t = qp_constraints(*args, geom.D_O, geom.u, geom.n_O, self._mu, self._mu_O, f.min_normal, f.friction_margin)
+        return squeeze_qp_reference(rows, lows, N, T, t, geom.u, f.tangential_weight)
+
+    logs = []
+    for patch in (False, True):
+        if patch:
+            monkeypatch.setattr(RollingController, "_qp_solve", clarabel)
+        sc = load_scenario()
+        sc.duration = 0.3
+        result = simulate_tracking(make_tracking_diagram(sc, None), sc, progress=False)
+        assert result.failure is None
+        logs.append(result.log)
+    a, b = logs
+    assert a["t"].size == b["t"].size > 30
+    assert np.abs(a["zeta"] - b["zeta"]).max() < 1e-9
+    assert np.abs(a["internal_force"] - b["internal_force"]).max() < 1e-5 * np.abs(b["internal_force"]).max()
+    assert np.abs(b["internal_force"]).max() > 4.0  # a squeeze was applied (min_normal 4 N)

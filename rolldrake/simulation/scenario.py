@@ -44,7 +44,7 @@ class Gains:
 class InternalForce:
     """The internal-force command f_int = N_B k_B of eq. 25 (docs/assumptions.md).
 
-    mode "qp": every `period` s a QP (MathematicalProgram) picks the smallest
+    mode "qp": every `period` s a QP (compiled, simulation/qp.py) picks the smallest
     internal force that keeps every finger contact and, through eq. 11, every
     contact between objects at least `min_normal` N deep and inside the cone
     of friction `friction_margin * mu`. mode "none": k_B = 0, the paper's k_d = 0.
