@@ -98,7 +98,7 @@ def test_random_infeasible_problems_are_detected(n, m):
     rng = np.random.default_rng(7 * n + m)
     for _ in range(4):
         H, g, A, b = random_problem(rng, n, m, feasible=False)
-        x, status = solve_qp(H, g, A, b)
+        _, status = solve_qp(H, g, A, b)
         assert status == INFEASIBLE
         ok, _ = drake_qp(H, g, A, b, ClarabelSolver())
         assert not ok  # Clarabel agrees
