@@ -1,6 +1,7 @@
 """The object-motion controller of eqs. 25-26 as a LeafSystem, for any planar
 grasp and fingers of any number of joints, with the internal-force command
-f_int = N_B k_B chosen by a QP (MathematicalProgram).
+f_int = N_B k_B chosen by a QP (compiled, `qp.py`; the MathematicalProgram
+form is `reference.squeeze_qp_reference`).
 
     tau = J_F^T (B^T D_LB^T)^+ F + J_F^T N_B k_B                       (25)
     F   = Mbar_B (zeta_dd_d - K_V dzeta_dot - K_P dzeta) + hbar_B     (26)
@@ -8,25 +9,26 @@ f_int = N_B k_B chosen by a QP (MathematicalProgram).
 (eq. 26 prints K_V delta_zeta; the damping acts on delta_zeta_dot). For a
 redundant finger J_F^-1 becomes the dynamically consistent inverse and a
 self-motion term acts in the null space of J_F^T (`kernels.eq26`, `eq25`).
-M, C v and tau_g come from the plant; the arithmetic is compiled
-(`kernels.py`) and defined densely by `reference.py`.
+M, C v and tau_g are the plant's, compiled from its inertias and checked
+against it (`planar_dynamics.py`); the arithmetic is compiled (`kernels.py`,
+`qp.py`) and defined densely by `reference.py`.
 
 Each control step (every control_period, held) first updates the squeeze when
 it is due (every internal_force.period), then computes the torque with it.
 Per-run data (squeeze, held torque, starting posture, QP failures) is the
-Context's discrete state; the system keeps only scratch (a plant context, the
-QP program) that is rewritten before each use.
+Context's discrete state; the system keeps only constants.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.solvers import ClarabelSolver, MathematicalProgram
 from pydrake.systems.framework import LeafSystem
 
 from .hand import Hand
-from .kernels import contact_components, eq25_tau, eq26, qp_constraints
+from .kernels import eq25_tau, eq26
+from .planar_dynamics import PlanarDynamics
+from .qp import OPTIMAL, squeeze_qp
 from .scenario import InternalForce, SelfMotion
 
 
@@ -38,8 +40,7 @@ class RollingController(LeafSystem):
     def __init__(self, plant, hand: Hand, grasp, kp, kv, internal_force: InternalForce,
                  self_motion: SelfMotion | None = None, control_period: float = 0.0):  # fmt: skip
         super().__init__()
-        self._plant = plant
-        self._ctx = plant.CreateDefaultContext()  # scratch for M, C v, tau_g
+        self._dynamics = PlanarDynamics(plant, hand)  # x -> M, C v, tau_g (compiled, checked against the plant)
         self._kp, self._kv = np.asarray(kp, float), np.asarray(kv, float)
         self._I_M = len(kp)
         self._n = len(hand.fingers)
@@ -78,17 +79,10 @@ class RollingController(LeafSystem):
         self.internal_force_output = self.DeclareStateOutputPort("internal_force", self._f_int)
         # initialization: the starting posture, the first squeeze, then the first tau that uses it
         self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
-        self._qp, self._qp_solver = None, ClarabelSolver()
         squeeze = f"internal-force QP: k_B every {internal_force.period:g} s" if internal_force.mode == "qp" else "k_B = 0 (no internal-force QP)"
         self.diagram_note = "τ = J_Fᵀ (BᵀD_LBᵀ)⁺ F + J_Fᵀ N_B k_B (eq. 25)\nF = M̄_B (ζ̈_d − K_V δζ̇ − K_P δζ) + h̄_B (eq. 26)\n" + squeeze
 
     # --- eq. 25-26 -------------------------------------------------------
-    def _dynamics(self, x):
-        """M, C v and tau_g of the plant at state x."""
-        plant, ctx = self._plant, self._ctx
-        plant.SetPositionsAndVelocities(ctx, x)
-        return plant.CalcMassMatrix(ctx), plant.CalcBiasTerm(ctx), plant.CalcGravityGeneralizedForces(ctx)
-
     def _eq26_args(self, x, geom, desired):
         g = geom
         return (
@@ -168,28 +162,12 @@ class RollingController(LeafSystem):
         return self._qp_solve(self._eq26_args(x, geom, desired), geom)
 
     def _qp_solve(self, args, geom):
+        """N_B k_B's (normal, tangential) components per finger contact from
+        one compiled call (`qp.squeeze_qp`: eq. 11 and cone rows, the cost,
+        the Goldfarb-Idnani solve), or None when the QP has no solution."""
         f = self._force
-        rows, lows, N, f_0, trows, toffs = qp_constraints(
-            *args, geom.D_O, geom.u, geom.n_O, self._mu, self._mu_O, f.min_normal, f.friction_margin
+        local, status = squeeze_qp(
+            *args, geom.D_O, geom.u, geom.n_O, self._mu, self._mu_O,
+            float(f.min_normal), float(f.friction_margin), float(f.tangential_weight),
         )  # fmt: skip
-        n_k = N.shape[1]
-        if n_k == 0:  # no internal force (I_I = 0): f_0 alone
-            return np.zeros(2 * self._n) if np.all(lows <= 1e-9) else None
-        if self._qp is None or self._qp[4] != n_k:  # built once, coefficients updated
-            prog = MathematicalProgram()
-            k = prog.NewContinuousVariables(n_k, "k")
-            binding = prog.AddLinearConstraint(rows, lows, np.full(len(lows), np.inf), k)
-            cost = prog.AddQuadraticCost(2.0 * np.eye(n_k), np.zeros(n_k), k, is_convex=True)
-            self._qp = (prog, binding, cost, np.full(len(lows), np.inf), n_k)
-        prog, binding, cost, upper, _ = self._qp
-        binding.evaluator().UpdateCoefficients(rows, lows, upper)
-        # |k|^2 + w_t |f_t|^2, f_t = trows k + toffs: the tangential force of every contact
-        w_t = f.tangential_weight
-        cost.evaluator().UpdateCoefficients(
-            2.0 * (np.eye(n_k) + w_t * trows.T @ trows), 2.0 * w_t * trows.T @ toffs, w_t * toffs @ toffs, True
-        )  # fmt: skip
-        result = self._qp_solver.Solve(prog)
-        if not result.is_success():
-            return None
-        return contact_components(N @ result.get_x_val(), geom.u)
-
+        return local if status == OPTIMAL else None
