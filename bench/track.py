@@ -44,7 +44,7 @@ from rolldrake.simulation.builders import add_plant_with_hand_and_objects, load_
 from rolldrake.simulation.generated_hand import GeneratedHand  # noqa: E402
 from rolldrake.simulation.planar_dynamics import PlanarDynamics  # noqa: E402
 from rolldrake.simulation.scenario import Move, Scenario, load_scenario  # noqa: E402
-from rolldrake.simulation.tracking import make_simulator, make_tracking_diagram  # noqa: E402
+from rolldrake.simulation.tracking import make_simulator, make_tracking_diagram, simulate_tracking  # noqa: E402
 
 
 def tracking_wall(sc):
@@ -146,6 +146,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--per-call", action="store_true", help="only the per-call table (part 2)")
+    ap.add_argument("--contact", choices=("point", "hydroelastic"), help="only this contact model in part 1")
+    ap.add_argument("--time-step", type=float, help="plant time step of part 1 (default: the scenario's, 1 ms); prints the final errors too")
     args = ap.parse_args()
     if not args.per_call:
         runs_table(args)
@@ -155,8 +157,12 @@ def main():
 def runs_table(args):
     print(f"1 s simulated; medians of {args.repeat} interleaved runs; ratio = median of per-run ratios to the PD floor")
     print(f"{'contact':<13} {'run':<34} {'wall [s]':>8} {'ratio':>6} {'x real time':>11}")
-    for model in ("point", "hydroelastic"):
+    for model in (args.contact,) if args.contact else ("point", "hydroelastic"):
         sc = load_scenario(contact_model=model)
+        if args.time_step:
+            sc.plant.time_step = args.time_step
+            errors = simulate_tracking(make_tracking_diagram(sc, None), sc, progress=False).summary["final_error"]
+            print(f"{model}, plant time step {args.time_step:g} s: final errors " + ", ".join(f"{k} {v:+.2e}" for k, v in errors.items()))
         runs = {
             f"default ({1 / sc.control_period:.0f} Hz eq. 25, {1 / sc.log_period:.0f} Hz log)": sc,
             "500 Hz eq. 25, 250 Hz log": variant(sc, 0.002, 0.004),
