@@ -658,7 +658,7 @@ def condition_3_rows(duration: float, models=("point",)) -> tuple[list[Row], dic
         sc = Scenario(grasp=f"package://rolldrake/grasps/{name}.yaml", moves=[Move("left.y", delta, C3_START, C3_START + C3_T)])
         sc.plant.contact_model = model
         sc.duration, sc.log_period = duration, 0.004
-        sc.internal_force.period = sc.control_period
+        sc.control_period = sc.internal_force.period = 0.004  # eq. 25 at 250 Hz, the squeeze at every control step
         r = run(sc, force=True)
         zeta = r.ts.zeta
         iy = zeta.index("left.y")
