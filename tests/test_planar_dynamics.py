@@ -219,3 +219,34 @@ def test_drop_in_for_the_controller_gives_the_same_torque():
     tau = c.tau(ctx)
     assert np.abs(want_tau).max() > 1e-3
     assert np.allclose(tau, want_tau, rtol=0, atol=1e-9 * np.abs(want_tau).max())
+
+
+@pytest.mark.parametrize("kind", ["rotor", "extra"])
+def test_make_dynamics_uses_the_plants_calls_where_the_model_does_not_reach(kind):
+    """Rotor inertia or a joint outside the fingers and discs: the controller
+    gets the plant's own M, C v, tau_g (the hand still runs), with the reason."""
+    from rolldrake.simulation.planar_dynamics import PlantDynamics, make_dynamics
+
+    plant, hand = offset_plant(**{kind: True})
+    dyn = make_dynamics(plant, hand)
+    assert isinstance(dyn, PlantDynamics) and "hand" in dyn.reason
+    ctx = plant.CreateDefaultContext()
+    for x in random_states(plant, hand, np.random.default_rng(1), 2, 3.0):
+        plant.SetPositionsAndVelocities(ctx, x)
+        want = (plant.CalcMassMatrix(ctx), plant.CalcBiasTerm(ctx), plant.CalcGravityGeneralizedForces(ctx))
+        for a, b in zip(dyn(x), want):
+            assert np.array_equal(a, b)
+    plant, hand = offset_plant()
+    assert isinstance(make_dynamics(plant, hand), PlanarDynamics)
+
+
+def test_the_controller_refuses_a_squeeze_without_a_period():
+    from rolldrake.simulation.builders import add_plant_with_hand_and_objects, load_run_grasp
+    from rolldrake.simulation.controller import RollingController
+
+    sc = load_scenario()
+    grasp, _ = load_run_grasp(sc)
+    plant, _, hand = add_plant_with_hand_and_objects(DiagramBuilder(), sc, grasp)
+    sc.internal_force.period = 0.0
+    with pytest.raises(ValueError, match=r"^internal_force.period: the squeeze QP needs a period > 0, got 0.0$"):
+        RollingController(plant, hand, grasp, [1.0] * 4, [1.0] * 4, sc.internal_force, None, 0.0)

@@ -10,7 +10,8 @@ form is `reference.squeeze_qp_reference`).
 redundant finger J_F^-1 becomes the dynamically consistent inverse and a
 self-motion term acts in the null space of J_F^T (`kernels.eq26`, `eq25`).
 M, C v and tau_g are the plant's, compiled from its inertias and checked
-against it (`planar_dynamics.py`); the arithmetic is compiled (`kernels.py`,
+against it, or the plant's own calls for a hand that model does not cover
+(`planar_dynamics.make_dynamics`); the arithmetic is compiled (`kernels.py`,
 `qp.py`) and defined densely by `reference.py`.
 
 Each control step (every control_period, held) first updates the squeeze when
@@ -27,7 +28,7 @@ from pydrake.systems.framework import LeafSystem
 
 from .hand import Hand
 from .kernels import eq25_tau, eq26
-from .planar_dynamics import PlanarDynamics
+from .planar_dynamics import make_dynamics
 from .qp import OPTIMAL, squeeze_qp
 from .scenario import InternalForce, SelfMotion
 
@@ -40,7 +41,9 @@ class RollingController(LeafSystem):
     def __init__(self, plant, hand: Hand, grasp, kp, kv, internal_force: InternalForce,
                  self_motion: SelfMotion | None = None, control_period: float = 0.0):  # fmt: skip
         super().__init__()
-        self._dynamics = PlanarDynamics(plant, hand)  # x -> M, C v, tau_g (compiled, checked against the plant)
+        if internal_force.mode == "qp" and not internal_force.period > 0:
+            raise ValueError(f"internal_force.period: the squeeze QP needs a period > 0, got {internal_force.period}")
+        self._dynamics = make_dynamics(plant, hand)  # x -> M, C v, tau_g (compiled when it covers the hand)
         self._kp, self._kv = np.asarray(kp, float), np.asarray(kv, float)
         self._I_M = len(kp)
         self._n = len(hand.fingers)

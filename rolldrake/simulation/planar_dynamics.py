@@ -17,7 +17,8 @@ work on z joints). The inertias and frames come from the plant once
 (`PlanarDynamics`), which then checks the result against
 `CalcMassMatrix`, `CalcBiasTerm` and `CalcGravityGeneralizedForces` and raises
 HandError when they disagree (docs/assumptions.md, "Compiled plant dynamics
-for the controller").
+for the controller"). `make_dynamics` uses the plant's own calls instead for a
+hand the compiled model does not cover.
 """
 
 from __future__ import annotations
@@ -281,3 +282,27 @@ def random_states(plant, hand: Hand, rng, count: int, v_scale: float) -> list[np
             q[o.q + 2] = rng.uniform(-np.pi, np.pi)
         out.append(np.concatenate([q, rng.normal(0.0, v_scale, plant.num_velocities())]))
     return out
+
+
+class PlantDynamics:
+    """x -> (M, C v, tau_g) from the plant's own calls on a scratch Context
+    (CalcMassMatrix, CalcBiasTerm, CalcGravityGeneralizedForces): any hand."""
+
+    def __init__(self, plant, reason: str = ""):
+        self._plant, self._ctx, self.reason = plant, plant.CreateDefaultContext(), reason
+
+    def __call__(self, x):
+        plant, ctx = self._plant, self._ctx
+        plant.SetPositionsAndVelocities(ctx, x)
+        return plant.CalcMassMatrix(ctx), plant.CalcBiasTerm(ctx), plant.CalcGravityGeneralizedForces(ctx)
+
+
+def make_dynamics(plant, hand: Hand):
+    """The controller's M, C v, tau_g: compiled (`PlanarDynamics`) when its
+    construction check passes, else the plant's own calls (`PlantDynamics`,
+    slower, same numbers), e.g. for rotor inertia or a joint outside the
+    fingers and discs; the reason is kept as `.reason`."""
+    try:
+        return PlanarDynamics(plant, hand)
+    except HandError as e:
+        return PlantDynamics(plant, reason=str(e))

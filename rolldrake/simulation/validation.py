@@ -530,7 +530,7 @@ def locked_run(grasp_name: str, duration: float, contact_model: str = "point") -
 
     from .tracking import collect_log, make_simulator
 
-    sc = Scenario(grasp=f"package://rolldrake/grasps/{grasp_name}.yaml")
+    sc = Scenario(grasp=f"package://rolldrake/grasps/{grasp_name}.yaml", control_period=0.004)
     sc.plant.contact_model = contact_model
     sc.duration, sc.log_period = duration, 0.004
     sc.slip_threshold = sc.divergence_error = 1.0  # report, do not stop
