@@ -59,7 +59,7 @@ def case(sc, repeat):
     f = sc.internal_force
 
     def rows():
-        return qp_constraints(*c._eq26_args(x, geom, desired), geom.D_O, geom.u, geom.n_O, c._mu, c._mu_O, f.min_normal, f.friction_margin)
+        return qp_constraints(*c._eq26_args(x, geom, desired), geom.D_O, geom.u, geom.n_O, c._mu, c._mu_O, c._min_normal, f.friction_margin)
 
     r, lows, N, _, T, t = rows()
     n_k, w = N.shape[1], f.tangential_weight

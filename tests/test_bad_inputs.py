@@ -277,8 +277,11 @@ NUMERIC_SCENARIO_FIELDS = [
     ["internal_force", "friction_margin"], ["moves", 0, "delta"], ["initial_error", "left.x"],
 ]  # fmt: skip
 SCENARIO_CASES = []  # (id, yaml text, field)
+OPTIONAL_FIELDS = {"internal_force.min_normal"}  # null: the grasp's default (Scenario)
 for path in NUMERIC_SCENARIO_FIELDS:
     for v in BAD_SCENARIO_NUMBERS:
+        if v == "null" and _field(path) in OPTIONAL_FIELDS:
+            continue
         SCENARIO_CASES.append((f"{_field(path)}={v[:12]}", _with_raw(_FIG6, path, v), _field(path)))
 SPECIFIC_SCENARIOS = [
     (["kp"], "-5", "kp"),

@@ -250,7 +250,8 @@ def test_joints_flag_means_a_generated_hand(tmp_path):
 def test_small_light_discs_track_with_the_plain_default_sampling():
     """Section IX's discs (1 cm, 10 g) with a generated hand: Scenario()'s
     plain default evaluates eq. 25 at every plant step and the run tracks;
-    sampled at 250 Hz the left disc's rotation grows until it diverges
+    sampled at 250 Hz the left disc's rotation grows until it diverges (at
+    1.0 s with the default squeeze)
     (docs/assumptions.md, "No sampling by default for other grasps")."""
     sc = Scenario(grasp=str(GRASPS / "sec9.yaml"), moves=[Move("right.y", 0.001, 0.0, 1.0)], duration=0.2)
     assert sc.control_period == 0.0
@@ -258,6 +259,25 @@ def test_small_light_discs_track_with_the_plain_default_sampling():
     assert r.failure is None
     assert max(abs(e) for n, e in r.summary["final_error"].items() if not n.endswith("phi")) < 1e-4
     assert abs(r.summary["final_error"]["left.phi"]) < 2e-3
-    sc.control_period = 0.004
+    sc.control_period, sc.duration = 0.004, 1.5
+    r = simulate_tracking(make_tracking_diagram(sc, None), sc, progress=False)
+    assert r.failure is not None and r.failure.startswith("diverged")
+
+
+def test_the_default_squeeze_scales_with_the_objects():
+    """Scenario()'s squeeze is MIN_NORMAL_PER_KG times the heaviest object's
+    mass: 4 N for Fig. 3(c)'s 1 kg discs, 0.04 N for Section IX's 10 g ones,
+    which then follow a 1 mm move and hold it; with Fig. 3(c)'s 4 N they
+    diverge after about 3 s (docs/assumptions.md)."""
+    from rolldrake.simulation.scenario import MIN_NORMAL_PER_KG
+
+    assert Scenario().internal_force.min_normal_for(load_grasp(GRASPS / "fig3c.yaml")) == 4.0 == MIN_NORMAL_PER_KG
+    sc = Scenario(grasp=str(GRASPS / "sec9.yaml"), moves=[Move("right.y", 0.001, 0.0, 1.0)], duration=3.2)
+    assert sc.internal_force.min_normal_for(load_grasp(GRASPS / "sec9.yaml")) == pytest.approx(0.04)
+    r = simulate_tracking(make_tracking_diagram(sc, None), sc, progress=False)
+    assert r.failure is None
+    assert max(abs(e) for n, e in r.summary["final_error"].items() if not n.endswith("phi")) < 2e-5
+    assert abs(r.summary["final_error"]["left.phi"]) < 1e-3
+    sc.internal_force.min_normal = 4.0
     r = simulate_tracking(make_tracking_diagram(sc, None), sc, progress=False)
     assert r.failure is not None and r.failure.startswith("diverged")

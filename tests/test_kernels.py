@@ -103,7 +103,7 @@ def test_internal_force_qp_matches_reference(rig):
     for w in (f.tangential_weight, 0.0):
         c._force = dataclasses.replace(f, tangential_weight=w)
         local = c.internal_force_qp(x, g, desired)
-        want = ref.internal_force(x, desired, c._kp, c._kv, f.min_normal, f.friction_margin, w)
+        want = ref.internal_force(x, desired, c._kp, c._kv, c._min_normal, f.friction_margin, w)
         assert local is not None and want is not None
         assert np.allclose(internal_world(local, g.u), want, rtol=1e-4, atol=1e-4 * np.abs(want).max())
         got[w] = want

@@ -230,7 +230,7 @@ def test_controller_squeeze_matches_the_mathematical_program(name, tmp_path):
         x = ts.plant.GetPositionsAndVelocities(ts.plant.GetMyContextFromRoot(root))
         geom, desired = ts.estimator.geometry(x), c.desired_input.Eval(c_ctx)
         args = c._eq26_args(x, geom, desired)
-        rows, lows, N, _, T, toff = qp_constraints(*args, geom.D_O, geom.u, geom.n_O, c._mu, c._mu_O, f.min_normal, f.friction_margin)
+        rows, lows, N, _, T, toff = qp_constraints(*args, geom.D_O, geom.u, geom.n_O, c._mu, c._mu_O, c._min_normal, f.friction_margin)
         assert N.shape[1] >= 1
         for w in (f.tangential_weight, 0.0):
             c._force = dataclasses.replace(f, tangential_weight=w)
@@ -271,7 +271,7 @@ def test_controller_squeeze_reports_infeasible_as_none():
     f = sc.internal_force
     c._force = dataclasses.replace(f, friction_margin=-0.5)  # cones turned inside out: nothing fits
     args = c._eq26_args(x, geom, desired)
-    rows, lows, N, _, T, toff = qp_constraints(*args, geom.D_O, geom.u, geom.n_O, c._mu, c._mu_O, f.min_normal, -0.5)
+    rows, lows, N, _, T, toff = qp_constraints(*args, geom.D_O, geom.u, geom.n_O, c._mu, c._mu_O, c._min_normal, -0.5)
     assert c.internal_force_qp(x, geom, desired) is None
     assert squeeze_qp_reference(rows, lows, N, T, toff, geom.u, f.tangential_weight) is None
     c._force = f
@@ -286,7 +286,7 @@ def test_fig6_run_is_the_same_with_the_mathematical_program(monkeypatch):
 
     def clarabel(self, args, geom):
         f = self._force
-        rows, lows, N, _, T, t = qp_constraints(*args, geom.D_O, geom.u, geom.n_O, self._mu, self._mu_O, f.min_normal, f.friction_margin)
+        rows, lows, N, _, T, t = qp_constraints(*args, geom.D_O, geom.u, geom.n_O, self._mu, self._mu_O, self._min_normal, f.friction_margin)
         return squeeze_qp_reference(rows, lows, N, T, t, geom.u, f.tangential_weight)
 
     logs = []

@@ -53,6 +53,7 @@ class RollingController(LeafSystem):
         self._R_f = np.array([grasp.objects[i].radius for i in self._fobj])
         self._nu = plant.num_actuators()
         self._force = internal_force
+        self._min_normal = internal_force.min_normal_for(grasp)
         sm = self_motion or SelfMotion()
         self._kp_self, self._kv_self = float(sm.kp), float(sm.kv)
         self._mu = np.array([fc.friction for fc in grasp.finger_contacts])
@@ -171,6 +172,6 @@ class RollingController(LeafSystem):
         f = self._force
         local, status = squeeze_qp(
             *args, geom.D_O, geom.u, geom.n_O, self._mu, self._mu_O,
-            float(f.min_normal), float(f.friction_margin), float(f.tangential_weight),
+            self._min_normal, float(f.friction_margin), float(f.tangential_weight),
         )  # fmt: skip
         return local if status == OPTIMAL else None

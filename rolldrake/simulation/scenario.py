@@ -5,6 +5,7 @@ is the Fig. 6 run; `Scenario()`'s defaults are a plain start for any grasp
 
 
 import math
+import types
 from dataclasses import dataclass, field
 from typing import ClassVar
 from pathlib import Path
@@ -40,6 +41,13 @@ class Gains:
     kv: float = 20.0
 
 
+#: The squeeze's default least normal force per kg of the heaviest object:
+#: a delayed or compliant contact turns the squeeze into an error force that
+#: grows like f_n / (m R), so it scales with the objects (docs/assumptions.md,
+#: "No sampling by default for other grasps").
+MIN_NORMAL_PER_KG = 4.0
+
+
 @dataclass
 class InternalForce:
     """The internal-force command f_int = N_B k_B of eq. 25 (docs/assumptions.md).
@@ -48,16 +56,24 @@ class InternalForce:
     internal force that keeps every finger contact and, through eq. 11, every
     contact between objects at least `min_normal` N deep and inside the cone
     of friction `friction_margin * mu`. mode "none": k_B = 0, the paper's k_d = 0.
+    min_normal left out: MIN_NORMAL_PER_KG times the heaviest object's mass
+    (`min_normal_for`; 4 N for Fig. 3(c)'s 1 kg discs).
     """
 
     mode: str = "qp"
-    min_normal: float = 4.0
+    min_normal: float | None = None
     friction_margin: float = 0.6
     period: float = 0.02
     # the QP's cost: |k_B|^2 + tangential_weight * (sum of the squared tangential forces of every
     # contact); 0 gives the smallest squeeze. Under SAP's regularized friction a contact creeps in
     # proportion to its tangential force (docs/assumptions.md, "Long runs").
     tangential_weight: float = 1.0e4
+
+    def min_normal_for(self, grasp) -> float:
+        """The squeeze's least normal force [N] for this grasp."""
+        if self.min_normal is not None:
+            return float(self.min_normal)
+        return MIN_NORMAL_PER_KG * max(o.mass for o in grasp.objects)
 
 
 @dataclass
@@ -198,6 +214,11 @@ def check_data(data, schema, source: str, where: str = "", pattern: str = "") ->
         raise ScenarioError(f"{source}: {where or '(top level)'}: {problem}")
 
     origin = typing.get_origin(schema)
+    if origin is types.UnionType and type(None) in typing.get_args(schema):  # X | None: null, or an X
+        if data is None:
+            return
+        (schema,) = (a for a in typing.get_args(schema) if a is not type(None))
+        origin = typing.get_origin(schema)
     if schema is float or schema is int:
         if isinstance(value := data, bool) or not isinstance(value, (int, float)) or (schema is int and not isinstance(value, int)):
             fail(f"expected {'an integer' if schema is int else 'a number'}, got {brief(value)}")
@@ -300,6 +321,11 @@ def _floats(data, schema):
     import typing
 
     origin = typing.get_origin(schema)
+    if origin is types.UnionType and type(None) in typing.get_args(schema):
+        if data is None:
+            return None
+        (schema,) = (a for a in typing.get_args(schema) if a is not type(None))
+        origin = typing.get_origin(schema)
     if schema is float:
         return float(data)
     if origin is list:
@@ -357,7 +383,7 @@ def validate(sc: Scenario) -> None:
         fail("internal_force.friction_margin", "must be in (0, 1]")
     if not (math.isfinite(f.tangential_weight) and f.tangential_weight >= 0):
         fail("internal_force.tangential_weight", f"must be finite and non-negative, got {f.tangential_weight}")
-    if not f.min_normal >= 0 or not f.period > 0:
+    if not (f.min_normal is None or f.min_normal >= 0) or not f.period > 0:
         fail("internal_force", "min_normal must be >= 0 and period > 0")
     if sc.control_period > 0:
         k = f.period / sc.control_period

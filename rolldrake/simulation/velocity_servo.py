@@ -97,6 +97,7 @@ class VelocityServo(LeafSystem):
         nF, n = int(self._fq.size), len(hand.fingers)
         # for the preload, once at initialization: scratch plant context, the grasp's numbers
         self._plant, self._ctx, self._force = plant, plant.CreateDefaultContext(), internal_force
+        self._min_normal = internal_force.min_normal_for(grasp)
         self._fv, self._ov = hand.finger_v, hand.object_v
         self._fobj = np.array([fc.object for fc in grasp.finger_contacts], np.int64)
         self._R_f = np.array([grasp.objects[i].radius for i in self._fobj])
@@ -144,7 +145,7 @@ class VelocityServo(LeafSystem):
         rows, lows, N, f_0, _trows, _toffs = qp_constraints(
             M, Cv, tau_g_B, self._fv, self._ov, self._start, g.contact_W, g.o, g.pad_origin, np.zeros_like(g.theta_dot),
             np.zeros_like(g.pdot_B), g.pad_dir, g.D_LB, g.B, g.zeta, np.zeros_like(g.zeta_dot), self._R_f, self._fobj, held,
-            zero, zero, g.D_O, g.u, g.n_O, self._mu, self._mu_O, f.min_normal, f.friction_margin,
+            zero, zero, g.D_O, g.u, g.n_O, self._mu, self._mu_O, self._min_normal, f.friction_margin,
         )  # fmt: skip
         ok, k = True, np.zeros(N.shape[1])
         if N.shape[1]:
