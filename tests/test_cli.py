@@ -134,3 +134,20 @@ def test_bad_flag_values_are_named_by_the_flag(argv, says, capsys, tmp_path, mon
     assert main(["track", *argv, "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and err.startswith(says), err
+
+
+def test_flags_are_named_in_errors_found_later(capsys, tmp_path):
+    """A grasp given by --grasp that fails a condition, a --hand file Drake
+    cannot parse, a --move out of range: each error names the flag."""
+    from rolldrake.cli import main
+
+    bad_hand = tmp_path / "hand.yaml"
+    bad_hand.write_text("a: 1\n")
+    for argv, says in (
+        (["--grasp", str(ROOT / "models/grasps/fig3a.yaml")], "error: --grasp: "),
+        (["--hand", str(bad_hand)], f"error: --hand: The file '{bad_hand}' is not a recognized type"),
+        (["--move", "left.x=1e9"], "error: --move left.x=1e9: must be >= -10 and <= 10, got 1e+09"),
+    ):
+        assert main(["track", *argv, "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1 and err.startswith(says), err

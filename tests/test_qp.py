@@ -303,3 +303,30 @@ def test_fig6_run_is_the_same_with_the_mathematical_program(monkeypatch):
     assert np.abs(a["zeta"] - b["zeta"]).max() < 1e-9
     assert np.abs(a["internal_force"] - b["internal_force"]).max() < 1e-5 * np.abs(b["internal_force"]).max()
     assert np.abs(b["internal_force"]).max() > 4.0  # a squeeze was applied (min_normal 4 N)
+
+
+def test_no_internal_force_squeeze_is_f_0_alone():
+    """Ker W = {0} (Fig. 3(a), I_I = 0, simulated with force): the squeeze is
+    zero when f_0 alone meets the rows and None otherwise, as in the
+    reference; a least normal force of 1 kN cannot be met by f_0."""
+    from rolldrake.simulation.scenario import Scenario
+
+    sc = Scenario(grasp=str(GRASPS / "fig3a.yaml"))
+    ts = make_tracking_diagram(sc, None, force=True)
+    sim = make_simulator(ts, sc)
+    root = sim.get_mutable_context()
+    c = ts.controller
+    x = ts.plant.GetPositionsAndVelocities(ts.plant.GetMyContextFromRoot(root))
+    geom, desired = ts.estimator.geometry(x), c.desired_input.Eval(c.GetMyContextFromRoot(root))
+    args = c._eq26_args(x, geom, desired)
+    seen = set()
+    for fmin, margin in ((0.0, 1.0), (1e3, 1.0)):
+        c._min_normal, c._force = fmin, dataclasses.replace(sc.internal_force, friction_margin=margin)
+        rows, lows, N, _, T, toff = qp_constraints(*args, geom.D_O, geom.u, geom.n_O, c._mu, c._mu_O, fmin, margin)
+        assert N.shape[1] == 0
+        got, want = c.internal_force_qp(x, geom, desired), squeeze_qp_reference(rows, lows, N, T, toff, geom.u, 0.0)
+        assert (got is None) == (want is None)
+        if got is not None:
+            assert np.array_equal(got, np.zeros(2 * len(geom.u))) and np.array_equal(want, got)
+        seen.add(got is None)
+    assert True in seen  # the 1 kN case is refused

@@ -45,6 +45,7 @@ def scenario_from_args(args):
             sc.grasp, sc.hand = args.grasp, ""
     if args.hand:
         sc.hand = args.hand
+    sc.flags = {k: f for k, f in (("grasp", "--grasp"), ("hand", "--hand")) if getattr(args, k)}
     if args.joints is not None:
         if args.hand:
             raise ScenarioError("--joints: sets the fingers of a generated hand; --hand names a hand file")
@@ -61,6 +62,7 @@ def scenario_from_args(args):
             delta = math.nan
         if not eq or not name or not math.isfinite(delta):
             raise ScenarioError(f"--move: expected NAME=DELTA with a finite number, got {text!r}")
+        check_flag(f"--move {text}", "moves[].delta", delta)
         sc.moves.append(Move(zeta=name.strip(), delta=delta, start=0.0, end=1.0))
     if args.duration is not None:
         check_flag("--duration", "duration", args.duration)
@@ -148,20 +150,19 @@ def load_inputs(args, force: bool):
     from ..inputs import InputError, read_text
     from ..paths import resolve
     from ..simulation.builders import load_run_grasp
-    from ..simulation.scenario import ScenarioError, check_zeta_names
+    from ..simulation.scenario import ScenarioError, check_zeta_names, field_name
 
     sc = scenario_from_args(args)
     # a flag's value is named by the flag alone, a file's field by file and field
-    field = "--grasp" if args.grasp else f"{sc.source}: grasp"
     try:
         report = load_run_grasp(sc, force)[1]
     except GraspError as e:
-        raise ScenarioError(f"{field}: {e}") from None
+        raise ScenarioError(f"{field_name(sc, 'grasp')}: {e}") from None
     if sc.hand:
         try:
             read_text(resolve(sc.hand), InputError)
         except InputError as e:
-            raise ScenarioError(f"{'--hand' if args.hand else f'{sc.source}: hand'}: {e}") from None
+            raise ScenarioError(f"{field_name(sc, 'hand')}: {e}") from None
     zeta = report.motion.zeta
     for text, mv in zip(args.move, sc.moves):
         if mv.zeta not in zeta:

@@ -27,7 +27,7 @@ from .generated_hand import add_generated_hand
 from .hand import Hand, HandError, describe_hand
 from .monitor import ContactMonitor
 from .objects import add_discs, combined_friction, object_friction
-from .scenario import Move, Scenario, ScenarioError, gains_of
+from .scenario import Move, Scenario, ScenarioError, field_name, gains_of
 
 
 def load_run_grasp(sc: Scenario, force: bool = False) -> tuple[Grasp, Report]:
@@ -38,7 +38,7 @@ def load_run_grasp(sc: Scenario, force: bool = False) -> tuple[Grasp, Report]:
     path = resolve(sc.grasp)
     grasp = load_grasp(path)
     report = analyze(grasp)
-    where = f"{sc.source}: grasp: {grasp.source}"
+    where = f"{field_name(sc, 'grasp')}: {grasp.source}"
     if grasp.dimension != 2:
         raise ScenarioError(f"{where}: the simulation is planar, this grasp is spatial (dimension 3)")
     if not report.condition_2:
@@ -75,7 +75,7 @@ def add_plant_with_hand_and_objects(builder, sc: Scenario, grasp: Grasp, customi
             parser = make_parser(plant)
             parser.AddModels(url=sc.hand) if sc.hand.startswith("package://") else parser.AddModels(file_name=sc.hand)
         except RuntimeError as e:
-            raise ScenarioError(f"{sc.source}: hand: {' '.join(str(e).split())}") from None
+            raise ScenarioError(f"{field_name(sc, 'hand')}: {' '.join(str(e).split()).removeprefix('error: ')}") from None
     else:
         try:
             add_generated_hand(plant, grasp, sc.generated_hand, sc.contact)
@@ -87,7 +87,7 @@ def add_plant_with_hand_and_objects(builder, sc: Scenario, grasp: Grasp, customi
     try:
         hand = describe_hand(plant, scene_graph, grasp, bodies)
     except HandError as e:
-        raise ScenarioError(f"{sc.source}: hand: {sc.hand or 'generated'}: {e}") from None
+        raise ScenarioError(f"{field_name(sc, 'hand')}: {sc.hand or 'generated'}: {e}") from None
     _check_friction(sc, plant, scene_graph, hand, grasp)
     return plant, scene_graph, hand
 
@@ -102,7 +102,7 @@ def _check_friction(sc, plant, scene_graph, hand: Hand, grasp: Grasp) -> None:
         mu = combined_friction(mu_pad, mu_o)
         if not np.isclose(mu, fc.friction, rtol=1e-6):
             raise ScenarioError(
-                f"{sc.source}: hand: finger {f.name}: its pad (friction {mu_pad:g}) on objects of friction {mu_o:g} "
+                f"{field_name(sc, 'hand')}: finger {f.name}: its pad (friction {mu_pad:g}) on objects of friction {mu_o:g} "
                 f"gives {mu:.4g}, the grasp {grasp.source} says {fc.friction:g}"
             )
 

@@ -131,8 +131,10 @@ class Scenario:
     # contacts are established during the first settle_time s (the squeeze
     # presses the pads in); losses and slip are judged after it
     settle_time: float = 0.02
-    # not a YAML field: names the file in later errors
+    # not YAML fields: name the file in later errors, or the command-line flag
+    # that set a field ({"hand": "--hand"}; `field_name`)
     source: ClassVar[str] = "<scenario>"
+    flags: ClassVar[dict[str, str]] = {}
 
 
 #: Ranges of the scenario's numbers: path pattern -> (lo, hi, lo excluded);
@@ -191,6 +193,11 @@ def _fields(schema) -> list[tuple[str, object]]:
         hints = typing.get_type_hints(schema)
         return [(f.name, hints[f.name]) for f in dataclasses.fields(schema)]
     return [(f.name, f.type) for f in schema.__fields__]
+
+
+def field_name(sc: Scenario, name: str) -> str:
+    """How an error names scenario field `name`: the flag that set it, else 'FILE: name'."""
+    return sc.flags.get(name) or f"{sc.source}: {name}"
 
 
 def check_flag(flag: str, key: str, value: float) -> None:
