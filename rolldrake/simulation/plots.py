@@ -67,7 +67,7 @@ def plot_tracking(log: dict, zeta, radii, path, title: str = "", failure: str | 
     a.set_aspect("equal", adjustable="datalim")
     a.set_xlabel("x - x(0) [mm]")
     a.set_ylabel("y - y(0) [mm]")
-    a.set_title("(a) centre paths from the start (black), magnified", fontsize=9)
+    a.set_title("(a, magnified) centre paths from the start (black)", fontsize=9)
     a.grid(alpha=0.3)
     for k, name in enumerate(zeta):
         a = fig.add_subplot(grid[k // cols, 2 + k % cols])
@@ -84,9 +84,9 @@ def plot_tracking(log: dict, zeta, radii, path, title: str = "", failure: str | 
         a.grid(alpha=0.3)
         if k == 0:
             a.legend(fontsize=8)
-    head = suptitle or f"Trajectory tracking of {m} rolling object{'s' if m > 1 else ''} (Fig. 6 layout)"
+    head = suptitle or f"Trajectory tracking of {m} rolling object{'s' if m > 1 else ''}"
     fig.suptitle(f"{head}, {title}" if title else head)
     if failure:
-        fig.text(0.5, 0.005, f"FAILED: {failure}", color="tab:red", ha="center", va="bottom", fontsize=10)
+        fig.supxlabel(f"FAILED: {failure}", color="tab:red", fontsize=10)  # its own row: clear of the axes' labels
     fig.savefig(path, dpi=110)
     plt.close(fig)
