@@ -16,36 +16,24 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
-import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
-from conftest import chain_grasp_dict  # noqa: E402
 from pydrake.solvers import ClarabelSolver, MathematicalProgram  # noqa: E402
 
-from rolldrake.simulation.generated_hand import GeneratedHand  # noqa: E402
 from rolldrake.simulation.kernels import contact_components, qp_constraints  # noqa: E402
 from rolldrake.simulation.qp import solve_qp_dual  # noqa: E402
 from rolldrake.simulation.reference import squeeze_qp_reference  # noqa: E402
-from rolldrake.simulation.scenario import Move, Scenario, load_scenario  # noqa: E402
 from rolldrake.simulation.tracking import make_simulator, make_tracking_diagram  # noqa: E402
+from timing import median_us, per_call_cases  # noqa: E402
 
 
 def med(fn, n):
-    for _ in range(20):
-        fn()
-    t = []
-    for _ in range(n):
-        t0 = time.perf_counter()
-        fn()
-        t.append(time.perf_counter() - t0)
-    return 1e6 * statistics.median(t)
+    return median_us(fn, n, warm=20)
 
 
 def case(sc, repeat):
@@ -94,13 +82,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=400)
     args = ap.parse_args()
-    tmp = Path(tempfile.mkdtemp())
-    cases = {"Fig. 6 (SDF hand)": load_scenario(), "disc3 (3 fingers)": Scenario(grasp=str(ROOT / "models/grasps/disc3.yaml")),
-             "Fig. 3(c), 3 joints": Scenario(grasp=str(ROOT / "models/grasps/fig3c.yaml"), generated_hand=GeneratedHand(joints=3))}  # fmt: skip
-    for m in (2, 3, 4, 6):
-        p = tmp / f"chain{m}.yaml"
-        p.write_text(yaml.safe_dump(chain_grasp_dict(m)))
-        cases[f"chain of {m}"] = Scenario(grasp=str(p), moves=[Move("d0.y", 0.0)])
+    cases = per_call_cases()
     print("squeeze QP per call, median, warm, 0.2 s into the run [us]; |diff| = max difference of the components [N]")
     print(f"{'grasp':<22} {'n_k':>3} {'rows':>4} {'steps':>5} {'Clarabel':>9} {'compiled':>9} {'ratio':>6} {'solve':>6} {'|diff|':>8}")
     for name, sc in cases.items():

@@ -24,12 +24,10 @@ import argparse
 import copy
 import statistics
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
-import yaml
 from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -39,11 +37,10 @@ from pydrake.trajectories import PiecewisePolynomial
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
-from conftest import chain_grasp_dict  # noqa: E402
 from rolldrake.simulation.builders import add_plant_with_hand_and_objects, load_run_grasp  # noqa: E402
-from rolldrake.simulation.generated_hand import GeneratedHand  # noqa: E402
-from rolldrake.simulation.planar_dynamics import PlanarDynamics  # noqa: E402
-from rolldrake.simulation.scenario import Move, Scenario, load_scenario  # noqa: E402
+from rolldrake.simulation.planar_dynamics import PlanarDynamics, PlantDynamics  # noqa: E402
+from timing import median_us, per_call_cases  # noqa: E402
+from rolldrake.simulation.scenario import load_scenario  # noqa: E402
 from rolldrake.simulation.tracking import make_simulator, make_tracking_diagram, simulate_tracking  # noqa: E402
 
 
@@ -106,22 +103,10 @@ def per_call(sc, repeat=2000) -> dict:
     desired = c.desired_input.Eval(c_ctx)
     m_ctx = ts.monitor.GetMyContextFromRoot(root)
     m_out = ts.monitor.contacts_output.Allocate().get_mutable_value()
-    plant, p_ctx = ts.plant, ts.plant.CreateDefaultContext()
-    compiled = PlanarDynamics(plant, ts.hand)
-
-    def drake_dynamics():
-        plant.SetPositionsAndVelocities(p_ctx, x)
-        return plant.CalcMassMatrix(p_ctx), plant.CalcBiasTerm(p_ctx), plant.CalcGravityGeneralizedForces(p_ctx)
+    compiled, drake = PlanarDynamics(ts.plant, ts.hand), PlantDynamics(ts.plant)
 
     def med(fn, n=repeat):
-        for _ in range(50):
-            fn()
-        t = []
-        for _ in range(n):
-            t0 = time.perf_counter()
-            fn()
-            t.append(time.perf_counter() - t0)
-        return 1e6 * statistics.median(t)
+        return median_us(fn, n)
 
     return {
         "m": ts.grasp.m,
@@ -131,7 +116,7 @@ def per_call(sc, repeat=2000) -> dict:
         "controller": med(lambda: c.tau(c_ctx)),
         "squeeze QP": med(lambda: c.internal_force_qp(x, geom, desired), repeat // 10),
         "monitor": med(lambda: ts.monitor._calc(m_ctx, m_out)),
-        "Drake dyn": med(drake_dynamics),
+        "Drake dyn": med(lambda: drake(x)),
         "compiled dyn": med(lambda: compiled(x)),
     }
 
@@ -192,14 +177,7 @@ def runs_table(args):
 def per_call_table():
     print("\nper call, median, warm, point contact [us]")
     print(f"{'grasp':<26} {'m':>2} {'n':>2} {'joints':>6} {'estimator':>9} {'controller':>10} {'squeeze QP':>10} {'monitor':>8} {'Drake dyn':>9} {'compiled dyn':>12}")
-    tmp = Path(tempfile.mkdtemp())
-    cases = {"Fig. 6 (SDF hand)": load_scenario(), "disc3 (3 fingers)": Scenario(grasp=str(ROOT / "models/grasps/disc3.yaml")),
-             "Fig. 3(c), 3 joints": Scenario(grasp=str(ROOT / "models/grasps/fig3c.yaml"), generated_hand=GeneratedHand(joints=3))}  # fmt: skip
-    for m in (2, 3, 4, 6):
-        p = tmp / f"chain{m}.yaml"
-        p.write_text(yaml.safe_dump(chain_grasp_dict(m)))
-        cases[f"chain of {m}"] = Scenario(grasp=str(p), moves=[Move("d0.y", 0.0)])
-    for name, sc in cases.items():
+    for name, sc in per_call_cases().items():
         r = per_call(sc)
         print(f"{name:<26} {r['m']:>2} {r['n']:>2} {r['joints']:>6} {r['estimator']:>9.1f} {r['controller']:>10.1f} {r['squeeze QP']:>10.1f} {r['monitor']:>8.1f} {r['Drake dyn']:>9.1f} {r['compiled dyn']:>12.1f}", flush=True)
 

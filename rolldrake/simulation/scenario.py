@@ -209,6 +209,17 @@ def check_flag(flag: str, key: str, value: float) -> None:
         raise ScenarioError(f"{flag}: must be {'>' if lo_open else '>='} {lo:g} and <= {hi:g}{unit}, got {value:g}")
 
 
+def _optional(schema) -> tuple[object, bool]:
+    """(X, True) for a field typed `X | None`, else (schema, False)."""
+    import typing
+
+    args = typing.get_args(schema)
+    if typing.get_origin(schema) is types.UnionType and type(None) in args:
+        (inner,) = (a for a in args if a is not type(None))
+        return inner, True
+    return schema, False
+
+
 def check_data(data, schema, source: str, where: str = "", pattern: str = "") -> None:
     """The plain YAML data of a scenario (or part of one) has the schema's
     fields, each of its type and in its range (RANGES, CHOICES, MAX_ENTRIES);
@@ -220,12 +231,10 @@ def check_data(data, schema, source: str, where: str = "", pattern: str = "") ->
     def fail(problem):
         raise ScenarioError(f"{source}: {where or '(top level)'}: {problem}")
 
+    schema, optional = _optional(schema)
+    if optional and data is None:  # X | None: null, or an X
+        return
     origin = typing.get_origin(schema)
-    if origin is types.UnionType and type(None) in typing.get_args(schema):  # X | None: null, or an X
-        if data is None:
-            return
-        (schema,) = (a for a in typing.get_args(schema) if a is not type(None))
-        origin = typing.get_origin(schema)
     if schema is float or schema is int:
         if isinstance(value := data, bool) or not isinstance(value, (int, float)) or (schema is int and not isinstance(value, int)):
             fail(f"expected {'an integer' if schema is int else 'a number'}, got {brief(value)}")
@@ -327,12 +336,10 @@ def _floats(data, schema):
     """The checked data with integers where the schema has floats made floats."""
     import typing
 
+    schema, optional = _optional(schema)
+    if optional and data is None:
+        return None
     origin = typing.get_origin(schema)
-    if origin is types.UnionType and type(None) in typing.get_args(schema):
-        if data is None:
-            return None
-        (schema,) = (a for a in typing.get_args(schema) if a is not type(None))
-        origin = typing.get_origin(schema)
     if schema is float:
         return float(data)
     if origin is list:
