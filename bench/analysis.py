@@ -21,10 +21,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
+from conftest import chain_grasp_dict  # noqa: E402
+
 import rolldrake  # noqa: E402
 from rolldrake.analysis import lp  # noqa: E402
 from rolldrake.analysis.grasp import grasp_from_dict  # noqa: E402
-from conftest import chain_grasp_dict  # noqa: E402
 
 
 def median_time(fn, repeat: int, cold: bool) -> float:
@@ -42,7 +43,9 @@ def median_time(fn, repeat: int, cold: bool) -> float:
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=300)
-    ap.add_argument("--large", type=int, nargs="*", default=[100, 200, 400, 1000], help="disc counts of the large chains")
+    ap.add_argument(
+        "--large", type=int, nargs="*", default=[100, 200, 400, 1000], help="disc counts of the large chains"
+    )
     ap.add_argument("--large-repeat", type=int, default=1)
     args = ap.parse_args()
     cases = [("Table I (c)", rolldrake.load_grasp(ROOT / "models" / "grasps" / "fig3c.yaml"))]
@@ -53,14 +56,18 @@ def main():
     for name, g in cases:
         rep = max(5, args.repeat // (1 if g.m <= 2 else g.m))
         report = rolldrake.analyze(g)
-        cold = median_time(lambda: rolldrake.analyze(g), rep, cold=True)
-        warm = median_time(lambda: rolldrake.analyze(g), rep, cold=False)
+        cold = median_time(lambda g=g: rolldrake.analyze(g), rep, cold=True)
+        warm = median_time(lambda g=g: rolldrake.analyze(g), rep, cold=False)
         rows.append((g.m, warm))
-        print(f"{name:<14} {g.m:>3} {g.n:>4} {report.I_M:>4} {cold * 1e3:>10.3f} {warm * 1e3:>10.3f}  {report.condition_3}")
+        print(
+            f"{name:<14} {g.m:>3} {g.n:>4} {report.I_M:>4} {cold * 1e3:>10.3f} {warm * 1e3:>10.3f}  "
+            f"{report.condition_3}"
+        )
     chain = [(m, t) for m, t in rows[1:]]
-    print("\ngrowth with m (warm): " + ", ".join(
-        f"x{t1 / t0:.1f} for m {m0}->{m1}" for (m0, t0), (m1, t1) in zip(chain, chain[1:])
-    ))
+    print(
+        "\ngrowth with m (warm): "
+        + ", ".join(f"x{t1 / t0:.1f} for m {m0}->{m1}" for (m0, t0), (m1, t1) in zip(chain, chain[1:]))
+    )
     import math
 
     (m0, t0), (m1, t1) = chain[0], chain[-1]
@@ -69,7 +76,7 @@ def main():
 
 
 def large(ms, repeat):
-    """Wall time of one analysis of chains of m discs (before issue 8 it grew
+    """Wall time of one analysis of chains of m discs (before the structured ranks it grew
     like m^3: 50 discs 0.9 s, 100 discs 4 s, 200 discs 32 s, 1000 unfinished after 600 s)."""
 
     import numpy as np
@@ -89,7 +96,10 @@ def large(ms, repeat):
         t, c = statistics.median(times), statistics.median(cpus)
         rows.append((m, c))  # CPU time: the wall time of a shared machine says more about its load
         margin = report.to_dict()["margin"]
-        print(f"{'chain':<14} {m:>5} {report.I_M:>5} {t:>9.2f} {c:>9.2f}  {report.condition_3!s:<6}  {margin:.4f}", flush=True)
+        print(
+            f"{'chain':<14} {m:>5} {report.I_M:>5} {t:>9.2f} {c:>9.2f}  {report.condition_3!s:<6}  {margin:.4f}",
+            flush=True,
+        )
     if len(rows) >= 2:
         lm, lt = np.log([r[0] for r in rows]), np.log([r[1] for r in rows])
         p = np.polyfit(lm, lt, 1)[0]

@@ -27,10 +27,10 @@ from pydrake.trajectories import PiecewisePolynomial
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from rolldrake.simulation.builders import add_plant_with_hand_and_objects, load_run_grasp  # noqa: E402
-from rolldrake.simulation.experiment import load_experiment, make_experiment_diagram  # noqa: E402
-from rolldrake.simulation.tracking import make_simulator  # noqa: E402
-from rolldrake.simulation.velocity_servo import set_servo_gains  # noqa: E402
+from rolldrake.simulation.runs.builders import add_plant_with_hand_and_objects, load_run_grasp  # noqa: E402
+from rolldrake.simulation.runs.experiment import load_experiment, make_experiment_diagram  # noqa: E402
+from rolldrake.simulation.runs.tracking import make_simulator  # noqa: E402
+from rolldrake.simulation.systems.velocity_servo import set_servo_gains  # noqa: E402
 
 
 def experiment_cpu(sc):
@@ -50,7 +50,9 @@ def pd_floor_cpu(sc, run) -> tuple[float, int]:
     t, state = run
     grasp, _ = load_run_grasp(sc)
     builder = DiagramBuilder()
-    plant, _, hand = add_plant_with_hand_and_objects(builder, sc, grasp, customize=lambda p: set_servo_gains(p, sc.servo.kp, sc.servo.kd))
+    plant, _, hand = add_plant_with_hand_and_objects(
+        builder, sc, grasp, customize=lambda p: set_servo_gains(p, sc.servo.kp, sc.servo.kd)
+    )
     nq = plant.num_positions()
     for f in hand.fingers:
         rows = list(f.q) + [nq + v for v in f.v]
@@ -72,7 +74,9 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args()
-    print(f"Section IX experiment, {load_experiment().duration:g} s simulated; medians of {args.repeat} interleaved runs")
+    print(
+        f"Section IX experiment, {load_experiment().duration:g} s simulated; medians of {args.repeat} interleaved runs"
+    )
     print(f"{'contact':<13} {'run':<36} {'cpu [s]':>8} {'ratio':>6} {'x real time':>11}")
     for model in ("point", "hydroelastic"):
         sc = load_experiment(contact_model=model)
@@ -95,10 +99,18 @@ def main():
                 cpus[name].append(c[name])
                 ratios[name].append(c[name] / f)
         floor = statistics.median(floors)
-        print(f"{model:<13} {'PD floor (replay, no Python)':<36} {floor:>8.3f} {1.0:>6.2f} {sc.duration / floor:>11.2f}  ({min(contacts)}-{max(contacts)} contacts at the end)", flush=True)
+        print(
+            f"{model:<13} {'PD floor (replay, no Python)':<36} {floor:>8.3f} {1.0:>6.2f} {sc.duration / floor:>11.2f}  "
+            f"({min(contacts)}-{max(contacts)} contacts at the end)",
+            flush=True,
+        )
         for name in runs:
             cpu = statistics.median(cpus[name])
-            print(f"{model:<13} {name:<36} {cpu:>8.3f} {statistics.median(ratios[name]):>6.2f} {sc.duration / cpu:>11.2f}", flush=True)
+            print(
+                f"{model:<13} {name:<36} {cpu:>8.3f} {statistics.median(ratios[name]):>6.2f} "
+                f"{sc.duration / cpu:>11.2f}",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

@@ -52,7 +52,7 @@ def main():
     args = ap.parse_args()
     from distributed import Client, LocalCluster
 
-    from rolldrake.maps import load_map_spec, run_map
+    from rolldrake.grids.maps import load_map_spec, run_map
 
     tmp = Path(tempfile.mkdtemp())
     spec_path = tmp / "bench_map.yaml"
@@ -64,19 +64,26 @@ def main():
     walls = []
     for _ in range(args.repeat):
         t0 = time.perf_counter()
-        out = subprocess.run([sys.executable, "-m", "rolldrake", "map", str(spec_path), "--out", str(tmp / "out"), "--no-plot"],
-                             capture_output=True, text=True)  # fmt: skip
+        out = subprocess.run(
+            [sys.executable, "-m", "rolldrake", "map", str(spec_path), "--out", str(tmp / "out"), "--no-plot"],
+            capture_output=True,
+            text=True,
+        )
         walls.append(time.perf_counter() - t0)
         assert out.returncode == 0, out.stderr
     w = statistics.median(walls)
-    print(f"rolldrake map (2 workers, start-up and writing map.csv included): median {w:.1f} s "
-          f"(runs {', '.join(f'{x:.1f}' for x in walls)}), {spec.size / w:,.0f} cells/s")  # fmt: skip
+    print(
+        f"rolldrake map (2 workers, start-up and writing map.csv included): median {w:.1f} s "
+        f"(runs {', '.join(f'{x:.1f}' for x in walls)}), {spec.size / w:,.0f} cells/s"
+    )
 
-    clusters = {n: LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None) for n in (1, 2)}
+    clusters = {
+        n: LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None) for n in (1, 2)
+    }
     clients = {n: Client(c) for n, c in clusters.items()}
     warm = load_map_spec(spec_path)
     warm.axes[2].values = warm.axes[2].values[:1]
-    for n, cl in clients.items():
+    for cl in clients.values():
         run_map(warm, client=cl, progress=False)  # imports and numba caches loaded in every worker
     times = {1: [], 2: []}
     for _ in range(args.repeat):
@@ -85,8 +92,11 @@ def main():
             times[n].append(run.wall)
     t1, t2 = statistics.median(times[1]), statistics.median(times[2])
     for n, t in ((1, t1), (2, t2)):
-        print(f"warm cluster, {n} worker{'s' if n > 1 else ''}: median {t:.2f} s ({', '.join(f'{x:.2f}' for x in times[n])}), "
-              f"{spec.size / t:,.0f} cells/s")  # fmt: skip
+        print(
+            f"warm cluster, {n} worker{'s' if n > 1 else ''}: median {t:.2f} s "
+            f"({', '.join(f'{x:.2f}' for x in times[n])}), "
+            f"{spec.size / t:,.0f} cells/s"
+        )
     print(f"speed-up of 2 workers over 1: {t1 / t2:.2f}x")
     for c in clients.values():
         c.close()

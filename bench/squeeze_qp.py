@@ -24,12 +24,12 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
 from pydrake.solvers import ClarabelSolver, MathematicalProgram  # noqa: E402
-
-from rolldrake.simulation.kernels import contact_components, qp_constraints  # noqa: E402
-from rolldrake.simulation.qp import solve_qp_dual  # noqa: E402
-from rolldrake.simulation.reference import squeeze_qp_reference  # noqa: E402
-from rolldrake.simulation.tracking import make_simulator, make_tracking_diagram  # noqa: E402
 from timing import median_us, per_call_cases  # noqa: E402
+
+from rolldrake.simulation.numerics.kernels import contact_components, qp_constraints  # noqa: E402
+from rolldrake.simulation.numerics.qp import solve_qp_dual  # noqa: E402
+from rolldrake.simulation.numerics.reference import squeeze_qp_reference  # noqa: E402
+from rolldrake.simulation.runs.tracking import make_simulator, make_tracking_diagram  # noqa: E402
 
 
 def med(fn, n):
@@ -47,7 +47,7 @@ def case(sc, repeat):
     f = sc.internal_force
 
     def rows():
-        return qp_constraints(*c._eq26_args(x, geom, desired), geom.D_O, geom.u, geom.n_O, c._mu, c._mu_O, c._min_normal, f.friction_margin)
+        return qp_constraints(c._dynamics.stacked(x), c._consts_t, tuple(geom), desired, c._gains_t, tuple(c._squeeze))
 
     r, lows, N, _, T, t = rows()
     n_k, w = N.shape[1], f.tangential_weight
@@ -84,10 +84,17 @@ def main():
     args = ap.parse_args()
     cases = per_call_cases()
     print("squeeze QP per call, median, warm, 0.2 s into the run [us]; |diff| = max difference of the components [N]")
-    print(f"{'grasp':<22} {'n_k':>3} {'rows':>4} {'steps':>5} {'Clarabel':>9} {'compiled':>9} {'ratio':>6} {'solve':>6} {'|diff|':>8}")
+    print(
+        f"{'grasp':<22} {'n_k':>3} {'rows':>4} {'steps':>5} {'Clarabel':>9} {'compiled':>9} "
+        f"{'ratio':>6} {'solve':>6} {'|diff|':>8}"
+    )
     for name, sc in cases.items():
         n_k, m, steps, diff, t = case(sc, args.repeat)
-        print(f"{name:<22} {n_k:>3} {m:>4} {steps:>5} {t['Clarabel']:>9.1f} {t['compiled']:>9.1f} {t['Clarabel'] / t['compiled']:>6.1f} {t['solve']:>6.1f} {diff:>8.1e}", flush=True)
+        print(
+            f"{name:<22} {n_k:>3} {m:>4} {steps:>5} {t['Clarabel']:>9.1f} {t['compiled']:>9.1f} "
+            f"{t['Clarabel'] / t['compiled']:>6.1f} {t['solve']:>6.1f} {diff:>8.1e}",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

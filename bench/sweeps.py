@@ -22,12 +22,14 @@ def main():
     ap.add_argument("--runs", type=int, default=50)
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
-    from rolldrake.sweeps import run_tracking_sweep, sweep_spec_from_dict, tracking_cell
+    from rolldrake.grids.sweeps import run_tracking_sweep, sweep_spec_from_dict, tracking_cell
 
-    spec = sweep_spec_from_dict({
-        "scenario": "package://rolldrake/scenarios/fig6.yaml",
-        "vary": {"initial_error[left.phi]": {"from": -0.04, "to": 0.04, "steps": args.runs}},
-    })  # fmt: skip
+    spec = sweep_spec_from_dict(
+        {
+            "scenario": "package://rolldrake/scenarios/fig6.yaml",
+            "vary": {"initial_error[left.phi]": {"from": -0.04, "to": 0.04, "steps": args.runs}},
+        }
+    )
     print(f"load average before: {os.getloadavg()}  (2-core machine, shared)")
     tracking_cell(spec.cells()[0])  # this process's imports and compiled kernels, as the workers load theirs
     t0 = time.perf_counter()
@@ -39,8 +41,11 @@ def main():
     fails = sum(r["failure"] != "none" for r in seq), int((run.table["failure"] != "none").sum())
     same = all(abs(a["final_error.right.y"] - b) == 0 for a, b in zip(seq, run.table["final_error.right.y"]))
     print(f"{args.runs} Fig. 6 runs one after another in one process: {t_seq:.1f} s, {args.runs / t_seq:.2f} runs/s")
-    print(f"{args.runs} Fig. 6 runs on a local Dask cluster of {args.workers} workers (start-up included): {t_par:.1f} s, "
-          f"{args.runs / t_par:.2f} runs/s; ratio {t_seq / t_par:.2f}x")  # fmt: skip
+    print(
+        f"{args.runs} Fig. 6 runs on a local Dask cluster of {args.workers} workers (start-up included): "
+        f"{t_par:.1f} s, "
+        f"{args.runs / t_par:.2f} runs/s; ratio {t_seq / t_par:.2f}x"
+    )
     print(f"failures: {fails[0]} sequential, {fails[1]} on Dask; final errors identical: {same}")
     print(f"load average after: {os.getloadavg()}")
 

@@ -15,7 +15,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
 from conftest import chain_grasp_dict  # noqa: E402
-from rolldrake.simulation.generated_hand import GeneratedHand  # noqa: E402
+
+from rolldrake.simulation.plant.generated_hand import GeneratedHand  # noqa: E402
 from rolldrake.simulation.scenario import Move, Scenario, load_scenario  # noqa: E402
 
 
@@ -35,8 +36,13 @@ def per_call_cases() -> dict:
     """name -> Scenario: the Fig. 6 grasp with its SDF hand, one disc held by
     three fingers, Fig. 3(c) with three-joint fingers, chains of 2 to 6 discs."""
     tmp = Path(tempfile.mkdtemp())
-    cases = {"Fig. 6 (SDF hand)": load_scenario(), "disc3 (3 fingers)": Scenario(grasp=str(ROOT / "models/grasps/disc3.yaml")),
-             "Fig. 3(c), 3 joints": Scenario(grasp=str(ROOT / "models/grasps/fig3c.yaml"), generated_hand=GeneratedHand(joints=3))}  # fmt: skip
+    cases = {
+        "Fig. 6 (SDF hand)": load_scenario(),
+        "disc3 (3 fingers)": Scenario(grasp=str(ROOT / "models/grasps/disc3.yaml")),
+        "Fig. 3(c), 3 joints": Scenario(
+            grasp=str(ROOT / "models/grasps/fig3c.yaml"), generated_hand=GeneratedHand(joints=3)
+        ),
+    }
     for m in (2, 3, 4, 6):
         p = tmp / f"chain{m}.yaml"
         p.write_text(yaml.safe_dump(chain_grasp_dict(m)))

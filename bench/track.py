@@ -37,11 +37,12 @@ from pydrake.trajectories import PiecewisePolynomial
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
-from rolldrake.simulation.builders import add_plant_with_hand_and_objects, load_run_grasp  # noqa: E402
-from rolldrake.simulation.planar_dynamics import PlanarDynamics, PlantDynamics  # noqa: E402
 from timing import median_us, per_call_cases  # noqa: E402
+
+from rolldrake.simulation.numerics.planar_dynamics import PlanarDynamics, PlantDynamics  # noqa: E402
+from rolldrake.simulation.runs.builders import add_plant_with_hand_and_objects, load_run_grasp  # noqa: E402
+from rolldrake.simulation.runs.tracking import make_simulator, make_tracking_diagram, simulate_tracking  # noqa: E402
 from rolldrake.simulation.scenario import load_scenario  # noqa: E402
-from rolldrake.simulation.tracking import make_simulator, make_tracking_diagram, simulate_tracking  # noqa: E402
 
 
 def tracking_wall(sc):
@@ -132,7 +133,11 @@ def main():
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--per-call", action="store_true", help="only the per-call table (part 2)")
     ap.add_argument("--contact", choices=("point", "hydroelastic"), help="only this contact model in part 1")
-    ap.add_argument("--time-step", type=float, help="plant time step of part 1 (default: the scenario's, 1 ms); prints the final errors too")
+    ap.add_argument(
+        "--time-step",
+        type=float,
+        help="plant time step of part 1 (default: the scenario's, 1 ms); prints the final errors too",
+    )
     args = ap.parse_args()
     if not args.per_call:
         runs_table(args)
@@ -147,7 +152,10 @@ def runs_table(args):
         if args.time_step:
             sc.plant.time_step = args.time_step
             errors = simulate_tracking(make_tracking_diagram(sc, None), sc, progress=False).summary["final_error"]
-            print(f"{model}, plant time step {args.time_step:g} s: final errors " + ", ".join(f"{k} {v:+.2e}" for k, v in errors.items()))
+            print(
+                f"{model}, plant time step {args.time_step:g} s: final errors "
+                + ", ".join(f"{k} {v:+.2e}" for k, v in errors.items())
+            )
         runs = {
             f"default ({1 / sc.control_period:.0f} Hz eq. 25, {1 / sc.log_period:.0f} Hz log)": sc,
             "500 Hz eq. 25, 250 Hz log": variant(sc, 0.002, 0.004),
@@ -168,18 +176,32 @@ def runs_table(args):
                 walls[name].append(w[name])
                 ratios[name].append(w[name] / f)
         floor = statistics.median(floors)
-        print(f"{model:<13} {'PD floor (replay, no Python)':<34} {floor:>8.3f} {1.0:>6.2f} {1 / floor:>11.2f}  ({min(contacts)}-{max(contacts)} contacts at the end)", flush=True)
+        print(
+            f"{model:<13} {'PD floor (replay, no Python)':<34} {floor:>8.3f} {1.0:>6.2f} {1 / floor:>11.2f}  "
+            f"({min(contacts)}-{max(contacts)} contacts at the end)",
+            flush=True,
+        )
         for name in runs:
             wall = statistics.median(walls[name])
-            print(f"{model:<13} {name:<34} {wall:>8.3f} {statistics.median(ratios[name]):>6.2f} {1 / wall:>11.2f}", flush=True)
+            print(
+                f"{model:<13} {name:<34} {wall:>8.3f} {statistics.median(ratios[name]):>6.2f} {1 / wall:>11.2f}",
+                flush=True,
+            )
 
 
 def per_call_table():
     print("\nper call, median, warm, point contact [us]")
-    print(f"{'grasp':<26} {'m':>2} {'n':>2} {'joints':>6} {'estimator':>9} {'controller':>10} {'squeeze QP':>10} {'monitor':>8} {'Drake dyn':>9} {'compiled dyn':>12}")
+    print(
+        f"{'grasp':<26} {'m':>2} {'n':>2} {'joints':>6} {'estimator':>9} {'controller':>10} {'squeeze QP':>10} "
+        f"{'monitor':>8} {'Drake dyn':>9} {'compiled dyn':>12}"
+    )
     for name, sc in per_call_cases().items():
         r = per_call(sc)
-        print(f"{name:<26} {r['m']:>2} {r['n']:>2} {r['joints']:>6} {r['estimator']:>9.1f} {r['controller']:>10.1f} {r['squeeze QP']:>10.1f} {r['monitor']:>8.1f} {r['Drake dyn']:>9.1f} {r['compiled dyn']:>12.1f}", flush=True)
+        print(
+            f"{name:<26} {r['m']:>2} {r['n']:>2} {r['joints']:>6} {r['estimator']:>9.1f} {r['controller']:>10.1f} "
+            f"{r['squeeze QP']:>10.1f} {r['monitor']:>8.1f} {r['Drake dyn']:>9.1f} {r['compiled dyn']:>12.1f}",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -1,8 +1,9 @@
 """rolldrake: rolling-based manipulation of several objects at once
 (Harada, Kaneko, Tsuji), analysed and simulated with Drake.
 
-Subpackages: `rolldrake.analysis` (grasps, Conditions 1-3), `rolldrake.simulation`
-(Drake systems, builders, runs), `rolldrake.cli` (the `rolldrake` command)."""
+Packages, bottom to top: `rolldrake.inputs` (reading files), `rolldrake.analysis`
+(grasps, Conditions 1-3), `rolldrake.simulation` (the Drake runs), `rolldrake.grids`
+(maps and sweeps on Dask), `rolldrake.cli` (the `rolldrake` command)."""
 
 __all__ = ["Grasp", "GraspError", "Report", "__version__", "analyze", "load_grasp", "map_conditions", "simulate_sweep"]
 
@@ -12,7 +13,7 @@ def __getattr__(name):
     rolldrake` imports nothing, so that the command is in its own code (and
     answers a Ctrl-C in one line) before the heavy imports (pydrake)."""
     if name in ("Grasp", "GraspError", "Report", "analyze", "load_grasp"):
-        from . import analysis
+        from rolldrake import analysis
 
         return getattr(analysis, name)
     if name == "__version__":
@@ -24,11 +25,11 @@ def __getattr__(name):
             globals()["__version__"] = "0+unknown"
         return globals()["__version__"]
     if name == "map_conditions":  # the map and sweep APIs import Dask and pandas only when asked for
-        from .maps import map_conditions
+        from rolldrake.grids.maps import map_conditions
 
         return map_conditions
     if name == "simulate_sweep":
-        from .sweeps import simulate_sweep
+        from rolldrake.grids.sweeps import simulate_sweep
 
         return simulate_sweep
     raise AttributeError(f"module 'rolldrake' has no attribute {name!r}")

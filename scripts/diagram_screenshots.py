@@ -12,7 +12,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from rolldrake.simulation.diagrams import RUNS, svg_page
+from rolldrake.simulation.diagrams import RUNS
+from rolldrake.simulation.outputs.block_diagram import svg_page
 
 ROOT = Path(__file__).resolve().parents[1]
 

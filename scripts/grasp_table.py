@@ -15,11 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from rolldrake.paths import MODELS
-from rolldrake.simulation.generated_hand import GeneratedHand
+from rolldrake.inputs.paths import MODELS
+from rolldrake.simulation.plant.generated_hand import GeneratedHand
+from rolldrake.simulation.runs.builders import make_meshcat
+from rolldrake.simulation.runs.tracking import make_tracking_diagram, simulate_tracking, write_outputs
 from rolldrake.simulation.scenario import Move, Scenario
-from rolldrake.simulation.builders import make_meshcat
-from rolldrake.simulation.tracking import make_tracking_diagram, simulate_tracking, write_outputs
 
 CASES = [("disc3", 2), ("fig3c", 2), ("chain3", 2), ("disc3", 3), ("fig3c", 3)]
 
@@ -30,7 +30,10 @@ def main():
     ap.add_argument("--out", default="out/grasp_table")
     args = ap.parse_args()
     meshcat = make_meshcat()
-    print("| grasp | joints | move | final error, positions [mm] | final error, angles [mrad] | min normal force [N] | max slip [mm/s] | failure |")
+    print(
+        "| grasp | joints | move | final error, positions [mm] | final error, angles [mrad] | min normal force [N] | "
+        "max slip [mm/s] | failure |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     worst = [0.0, 0.0]
     for grasp, joints in CASES:
@@ -39,7 +42,9 @@ def main():
         zeta = make_tracking_diagram(sc0, None).zeta
         for name in zeta:
             delta = 0.1 if name.endswith(".phi") else 0.01
-            sc = Scenario(grasp=sc0.grasp, generated_hand=sc0.generated_hand, moves=[Move(name, delta, 0.0, 1.0)], plant=sc0.plant)
+            sc = Scenario(
+                grasp=sc0.grasp, generated_hand=sc0.generated_hand, moves=[Move(name, delta, 0.0, 1.0)], plant=sc0.plant
+            )
             meshcat.Delete()
             ts = make_tracking_diagram(sc, meshcat)
             r = simulate_tracking(ts, sc, progress=False)
@@ -49,8 +54,11 @@ def main():
             ang = max([abs(v) for k, v in e.items() if k.endswith(".phi")] or [0.0]) * 1e3
             worst = [max(worst[0], pos), max(worst[1], ang)]
             s = r.summary
-            print(f"| {grasp} | {joints} | {name} {delta:+g} | {pos:.3f} | {ang:.2f} | {s['min_normal_force']:.2f} | "
-                  f"{1e3 * s['max_slip_speed']:.2f} | {r.failure or 'none'} |", flush=True)  # fmt: skip
+            print(
+                f"| {grasp} | {joints} | {name} {delta:+g} | {pos:.3f} | {ang:.2f} | {s['min_normal_force']:.2f} | "
+                f"{1e3 * s['max_slip_speed']:.2f} | {r.failure or 'none'} |",
+                flush=True,
+            )
     print(f"\nworst final error: {worst[0]:.3f} mm, {worst[1]:.2f} mrad")
 
 

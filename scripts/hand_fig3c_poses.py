@@ -9,8 +9,8 @@ and a pad as long as the links (tests/test_grasps_sim.py checks it). Usage:
 import numpy as np
 
 from rolldrake.analysis import load_grasp
-from rolldrake.paths import MODELS
-from rolldrake.simulation.generated_hand import finger_design
+from rolldrake.inputs.paths import MODELS
+from rolldrake.simulation.plant.generated_hand import finger_design
 
 
 def main():
@@ -24,7 +24,10 @@ def main():
             f"    <include>\n      <uri>package://rolldrake/finger.sdf</uri>\n      <name>{d.name}</name>\n"
             f"      <pose>{d.o[0][0]:.9f} {d.o[0][1]:.9f} 0 0 0 {yaw:.9f}</pose>\n    </include>"
         )
-        welds.append(f'    <joint name="{d.name}_weld" type="fixed">\n      <parent>world</parent>\n      <child>{d.name}::base</child>\n    </joint>')
+        welds.append(
+            f'    <joint name="{d.name}_weld" type="fixed">\n      <parent>world</parent>\n      '
+            f"<child>{d.name}::base</child>\n    </joint>"
+        )
     print((MODELS / "hand_fig3c.sdf").read_text().split("<sdf")[0], end="")
     print('<sdf version="1.9">\n  <model name="hand">')
     print("\n".join(includes + welds))

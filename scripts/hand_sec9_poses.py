@@ -10,15 +10,15 @@ generator's (`finger_design`) with a 120 deg total bend. Usage:
 import numpy as np
 
 from rolldrake.analysis import load_grasp
-from rolldrake.paths import MODELS
-from rolldrake.simulation.generated_hand import finger_design
+from rolldrake.inputs.paths import MODELS
+from rolldrake.simulation.plant.generated_hand import finger_design
 
 LINK, PAD = 0.04, 0.03
 # total bend 120 deg (fingers start folded) and how far each contact starts
 # beyond the pad's middle [m]. f3 lifts the right disc, which rolls on its
 # pad: the pad moves up about 2 cm while the contact slides 1 cm down along
 # it, so f3's contact starts at 2/3 of the pad; f1's and f2's pads are moved
-# away from the right disc's path (docs/assumptions.md)
+# away from the right disc's path (docs/decisions/experiment-eq28.md)
 BEND = 120.0
 BEYOND = {"f1": 0.005, "f2": 0.003, "f3": 0.005}
 
@@ -50,14 +50,21 @@ def main():
             f"    <include>\n      <uri>package://rolldrake/finger_sec9.sdf</uri>\n      <name>{d.name}</name>\n"
             f"      <pose>{d.o[0][0]:.9f} {d.o[0][1]:.9f} 0 0 0 {yaw:.9f}</pose>\n    </include>"
         )
-        welds.append(f'    <joint name="{d.name}_weld" type="fixed">\n      <parent>world</parent>\n      <child>{d.name}::base</child>\n    </joint>')
+        welds.append(
+            f'    <joint name="{d.name}_weld" type="fixed">\n      <parent>world</parent>\n      '
+            f"<child>{d.name}::base</child>\n    </joint>"
+        )
     print(HEADER, end="")
     print('<sdf version="1.9">\n  <model name="hand">')
     print("\n".join(includes + welds))
     # the pads never meet (8.6 mm apart at the start), but their boxes' bounding
     # volumes do, which hydroelastic contact refuses between two rigid pads
     members = "".join(f"\n      <drake:member>{fc.finger}::link3</drake:member>" for fc in grasp.finger_contacts)
-    print(f'    <drake:collision_filter_group name="pads">{members}\n      <drake:ignored_collision_filter_group>pads</drake:ignored_collision_filter_group>\n    </drake:collision_filter_group>')
+    print(
+        f'    <drake:collision_filter_group name="pads">{members}\n      '
+        "<drake:ignored_collision_filter_group>pads</drake:ignored_collision_filter_group>\n"
+        "    </drake:collision_filter_group>"
+    )
     print("  </model>\n</sdf>")
 
 

@@ -1,4 +1,4 @@
-"""The long hold's errors and forces (issue 8): |zeta - zeta_d| per component
+"""The long hold's errors and forces (docs/decisions/internal-force-command.md): |zeta - zeta_d| per component
 (mm, mrad; log scale) and the normal force of every contact against time,
 one column per run directory written by `rolldrake track`.
 
@@ -32,7 +32,9 @@ def main() -> None:
         ax = axes[0, col]
         for i, name in enumerate(log["zeta_names"]):
             scale, unit = (1e3, "mrad") if name.endswith(".phi") else (1e3, "mm")
-            ax.semilogy(t, np.abs(log["zeta"][:, i] - log["zeta_d"][:, i]) * scale + 1e-9, lw=0.8, label=f"{name} [{unit}]")
+            ax.semilogy(
+                t, np.abs(log["zeta"][:, i] - log["zeta_d"][:, i]) * scale + 1e-9, lw=0.8, label=f"{name} [{unit}]"
+            )
         ax.axhline(1.0, color="k", ls="--", lw=0.8, label="1 mm / 1 mrad")
         ax.set_ylim(1e-6, 1e2)
         fail = summary["failure"] or "every contact kept"

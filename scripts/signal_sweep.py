@@ -1,7 +1,7 @@
 """Send SIGINT or SIGTERM to `rolldrake track` at many moments (start-up,
 simulation, output writing, after the end) and check every outcome: exit
 status, one line on stderr, no temporary file, log.npz and summary.json
-readable and agreeing, every other output whole (issue 8).
+readable and agreeing, every other output whole (docs/decisions/stopping-runs.md).
 
     python scripts/signal_sweep.py --duration 0.5 --delays 0.5 1 2 3 4 5 6 7 8 9 10
 """
@@ -36,7 +36,11 @@ def outcome(out: Path, proc: subprocess.Popen, stderr: str, sig: int) -> str:
     if phase is None and len(lines) != 1:
         return f"BAD: {len(lines)} lines on stderr: {stderr[:300]}"
     if phase is None and lines[0].endswith("while starting"):
-        return "start-up (imports): nothing written" if not out.exists() or not any(out.iterdir()) else "BAD: files after start-up interrupt"
+        return (
+            "start-up (imports): nothing written"
+            if not out.exists() or not any(out.iterdir())
+            else "BAD: files after start-up interrupt"
+        )
     summary = json.loads((out / "summary.json").read_text())
     log = np.load(out / "log.npz")
     if not np.isclose(summary["t_end"], log["t"][-1]):
@@ -65,7 +69,18 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for k, delay in enumerate(args.delays):
             out = Path(tmp) / f"run{k}"
-            cmd = [sys.executable, "-m", "rolldrake", "track", "--duration", args.duration, "--contact", args.contact, "--out", str(out)]
+            cmd = [
+                sys.executable,
+                "-m",
+                "rolldrake",
+                "track",
+                "--duration",
+                args.duration,
+                "--contact",
+                args.contact,
+                "--out",
+                str(out),
+            ]
             proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
             time.sleep(delay)
             if proc.poll() is None:

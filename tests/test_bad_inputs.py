@@ -1,4 +1,4 @@
-"""Regression corpus of bad inputs (issue 8): every one gets exit 2 and exactly
+"""Regression corpus of bad inputs (docs/decisions/input-limits.md): every one gets exit 2 and exactly
 one line 'error: FILE: FIELD: problem', the other files of an `analyze` call
 are still analysed, and a bad scenario is refused before anything is built.
 The corpus is generated here: bad values put into each field of a good grasp
@@ -13,8 +13,8 @@ import sys
 
 import pytest
 import yaml
-
 from conftest import GRASPS, ROOT
+
 from rolldrake import cli
 
 GOOD = str(GRASPS / "fig3c.yaml")
@@ -33,7 +33,11 @@ def _with_raw(data: dict, path, raw: str) -> str:
     for k in path[:-1]:
         node = node[k]
     node[path[-1]] = SENTINEL
-    return yaml.safe_dump(d, default_flow_style=False, sort_keys=False).replace(f"'{SENTINEL}'", raw).replace(SENTINEL, raw)
+    return (
+        yaml.safe_dump(d, default_flow_style=False, sort_keys=False)
+        .replace(f"'{SENTINEL}'", raw)
+        .replace(SENTINEL, raw)
+    )
 
 
 def _field(path) -> str:
@@ -70,10 +74,28 @@ _S = _grasp("sphere3")
 _C = _grasp("fig3c")
 SPECIFIC_GRASPS = [
     # (id, base, path, raw YAML value, reported field)
-    ("finger on the object contact point (720 deg)", _C, ["finger_contacts", 3, "angle_deg"], "-180", "finger_contacts[3].angle_deg"),
-    ("finger on the object contact point (0 deg)", _C, ["finger_contacts", 0, "angle_deg"], "720", "finger_contacts[0].angle_deg"),
+    (
+        "finger on the object contact point (720 deg)",
+        _C,
+        ["finger_contacts", 3, "angle_deg"],
+        "-180",
+        "finger_contacts[3].angle_deg",
+    ),
+    (
+        "finger on the object contact point (0 deg)",
+        _C,
+        ["finger_contacts", 0, "angle_deg"],
+        "720",
+        "finger_contacts[0].angle_deg",
+    ),
     ("two fingers on one point", _C, ["finger_contacts", 1, "angle_deg"], "585", "finger_contacts[1].angle_deg"),
-    ("two fingers on one sphere point", _S, ["finger_contacts", 1, "direction"], str(_S["finger_contacts"][0]["direction"]), "finger_contacts[1].direction"),
+    (
+        "two fingers on one sphere point",
+        _S,
+        ["finger_contacts", 1, "direction"],
+        str(_S["finger_contacts"][0]["direction"]),
+        "finger_contacts[1].direction",
+    ),
     ("angle 1e300", _C, ["finger_contacts", 1, "angle_deg"], "1e300", "finger_contacts[1].angle_deg"),
     ("name with a newline", _C, ["objects", 0, "name"], '"le\\nft"', "objects[0].name"),
     ("name with a space", _C, ["objects", 0, "name"], '"le ft"', "objects[0].name"),
@@ -84,7 +106,13 @@ SPECIFIC_GRASPS = [
     ("mass 1e20", _C, ["objects", 0, "mass"], "1.0e+20", "objects[0].mass"),
     ("mass ratio", _C, ["objects", 1, "mass"], "1.0e+5", "objects[1].mass"),
     ("friction 1e308 spatial", _S, ["friction"], "1.0e+308", "friction"),
-    ("direction of three 1e308", _S, ["finger_contacts", 0, "direction"], "[1.0e+308, 1.0e+308, 1.0e+308]", "finger_contacts[0].direction[0]"),
+    (
+        "direction of three 1e308",
+        _S,
+        ["finger_contacts", 0, "direction"],
+        "[1.0e+308, 1.0e+308, 1.0e+308]",
+        "finger_contacts[0].direction[0]",
+    ),
     ("zero direction", _S, ["finger_contacts", 0, "direction"], "[0, 0, 0]", "finger_contacts[0].direction"),
     ("position 1e300", _C, ["objects", 0, "position"], "[1e300, 1e300]", "objects[0].position[0]"),
     ("position 3 components", _C, ["objects", 0, "position"], "[0, 0, 0]", "objects[0].position"),
@@ -115,7 +143,8 @@ for label, base, path, raw, field in SPECIFIC_GRASPS:
 
 _FIG3C = (GRASPS / "fig3c.yaml").read_text()
 _BOMB = "".join(
-    f"{c}: &{c} [{', '.join(['*' + p] * 9) if p else ', '.join(['1'] * 9)}]\n" for p, c in zip([None, *"abcdefg"], "abcdefgh")
+    f"{c}: &{c} [{', '.join(['*' + p] * 9) if p else ', '.join(['1'] * 9)}]\n"
+    for p, c in zip([None, *"abcdefg"], "abcdefgh")
 )
 TEXT_GRASPS = [
     ("empty file", "", "(top level)"),
@@ -126,8 +155,19 @@ TEXT_GRASPS = [
     ("tab indentation", "dimension: 2\nobjects:\n\t- 1\n", "objects"),
     ("duplicate key", _FIG3C + "friction: 0.9\n", "friction"),
     ("duplicate nested key", _FIG3C.replace("{name: left,", "{name: left, name: lefty,"), "objects[0].name"),
-    ("alias bomb in a field", _FIG3C.replace("friction: 0.5\n", "friction: 0.5\n" + "zz_" + _BOMB.replace("\n", "\nzz_")[:-3]), "zz_h"),
-    ("alias bomb nested", _FIG3C.replace("zeta: [left.x, left.y, left.phi, right.y]", "zeta:\n" + "".join("  " + ln + "\n" for ln in _BOMB.splitlines())), "zeta"),
+    (
+        "alias bomb in a field",
+        _FIG3C.replace("friction: 0.5\n", "friction: 0.5\n" + "zz_" + _BOMB.replace("\n", "\nzz_")[:-3]),
+        "zz_h",
+    ),
+    (
+        "alias bomb nested",
+        _FIG3C.replace(
+            "zeta: [left.x, left.y, left.phi, right.y]",
+            "zeta:\n" + "".join("  " + ln + "\n" for ln in _BOMB.splitlines()),
+        ),
+        "zeta",
+    ),
     ("recursive alias", _FIG3C.replace("zeta: [left.x, left.y, left.phi, right.y]", "zeta: &z [*z]"), "zeta"),
     ("too many aliases", _FIG3C + "x: &x 1\ny: [" + ", ".join(["*x"] * 150) + "]\n", "y[100]"),
     ("unknown field", _FIG3C + "colour: red\n", "colour"),
@@ -175,8 +215,37 @@ def test_mutated_grasp_files_never_crash(tmp_path, capsys):
 
     rng = random.Random(8)
     bases = [(GRASPS / f"{n}.yaml").read_bytes() for n in ("fig3c", "sphere3", "fig9", "chain3")]
-    tokens = [b"0", b"-1", b"1e400", b".nan", b"[", b"]", b"{", b"}", b":", b"&a", b"*a", b"!!str", b"null", b"'",
-              b'"', b"\n", b"  ", b"-", b"720", b"1e-300", b"left", b"x", b",", b"#", b"\t", b"?", b"|", b"---\n", b"\xff"]  # fmt: skip
+    tokens = [
+        b"0",
+        b"-1",
+        b"1e400",
+        b".nan",
+        b"[",
+        b"]",
+        b"{",
+        b"}",
+        b":",
+        b"&a",
+        b"*a",
+        b"!!str",
+        b"null",
+        b"'",
+        b'"',
+        b"\n",
+        b"  ",
+        b"-",
+        b"720",
+        b"1e-300",
+        b"left",
+        b"x",
+        b",",
+        b"#",
+        b"\t",
+        b"?",
+        b"|",
+        b"---\n",
+        b"\xff",
+    ]
     bad = tmp_path / "f.yaml"
     for _ in range(300):
         b = bytearray(rng.choice(bases))
@@ -193,7 +262,9 @@ def test_mutated_grasp_files_never_crash(tmp_path, capsys):
                 b = b[:pos]
         bad.write_bytes(bytes(b))
         status, _, err = _run(capsys, ["analyze", str(bad), "--json"])
-        assert (status, err) == (0, "") or (status == 2 and len(err.splitlines()) == 1 and err.startswith(f"error: {bad}: ")), (bytes(b), err)
+        assert (status, err) == (0, "") or (
+            status == 2 and len(err.splitlines()) == 1 and err.startswith(f"error: {bad}: ")
+        ), (bytes(b), err)
 
 
 def test_corpus_size():
@@ -215,7 +286,9 @@ def test_file_name_with_a_newline_is_one_line(tmp_path, capsys):
     bad = tmp_path / "a\nb.yaml"
     bad.write_text(_FIG3C.replace("dimension: 2", "dimension: 5"))
     status, _, err = _run(capsys, ["analyze", str(bad)])
-    assert status == 2 and err.splitlines() == [f"error: {tmp_path}/a\\nb.yaml: dimension: must be 2 (planar) or 3 (spatial), got 5"]
+    assert status == 2 and err.splitlines() == [
+        f"error: {tmp_path}/a\\nb.yaml: dimension: must be 2 (planar) or 3 (spatial), got 5"
+    ]
 
 
 def test_a_bug_gets_its_own_status_and_a_report(tmp_path, capsys, monkeypatch):
@@ -245,7 +318,9 @@ def test_a_bug_gets_its_own_status_and_a_report(tmp_path, capsys, monkeypatch):
 
 
 def _cli(*args, timeout=60):
-    return subprocess.run([sys.executable, "-m", "rolldrake", *args], capture_output=True, text=True, cwd=ROOT, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "rolldrake", *args], capture_output=True, text=True, cwd=ROOT, timeout=timeout
+    )
 
 
 def test_special_files_answered_at_once(tmp_path):
@@ -264,7 +339,9 @@ def test_special_files_answered_at_once(tmp_path):
     sc = tmp_path / "s.yaml"
     sc.write_text(f"grasp: {fifo}\n")
     out = _cli("track", "--scenario", str(sc), "--out", str(tmp_path / "o"))
-    assert out.returncode == 2 and out.stderr.splitlines() == [f"error: {sc}: grasp: {fifo}: (file): is a FIFO, not a regular file"]
+    assert out.returncode == 2 and out.stderr.splitlines() == [
+        f"error: {sc}: grasp: {fifo}: (file): is a FIFO, not a regular file"
+    ]
 
 
 # --- scenarios --------------------------------------------------------------
@@ -341,6 +418,50 @@ SCENARIO_CASES += [
     ("scenario alias bomb", "kv: 20\nextra_" + _BOMB.replace("\n", "\nextra_")[:-6], "extra_h"),
 ]
 
+#: the experiment's and the lift's own fields, in their own scenarios (their runs raise no plain ValueError either)
+_SEC9 = yaml.safe_load((ROOT / "models" / "scenarios" / "sec9.yaml").read_text())
+EXPERIMENT_CASES = [  # (id, yaml text, field)
+    (f"{_field(path)}={v[:12]}", _with_raw(_SEC9, path, v), _field(path))
+    for path in (["servo", "kp"], ["servo", "kd"], ["eq28", "k"], ["eq28", "self_motion"], ["tolerance"],
+                 ["tolerance_angle"], ["control_period"])
+    for v in BAD_SCENARIO_NUMBERS + ["-1"]
+    if not (v == "-1" and path == ["control_period"])
+]  # fmt: skip
+EXPERIMENT_CASES += [
+    ("eq28.feed_forward: 3", _with_raw(_SEC9, ["eq28", "feed_forward"], "3"), "eq28.feed_forward"),
+    ("control_period below time_step", _with_raw(_SEC9, ["control_period"], "0.0005"), "control_period"),
+    ("servo.gain", _with_raw(_SEC9, ["servo", "gain"], "1"), "servo.gain"),
+]
+_LIFT = yaml.safe_load((ROOT / "models" / "scenarios" / "lift.yaml").read_text())
+LIFT_CASES = [  # (id, yaml text, field)
+    (f"{_field(path)}={v[:12]}", _with_raw(_LIFT, path, v), _field(path))
+    for path in (["duration"], ["log_period"], ["finger", "link_lengths", 0], ["finger", "bends_deg", 1],
+                 ["finger", "contact_offset"], ["finger", "torques", 2], ["finger", "damping"], ["table", "friction"],
+                 ["lift_threshold"], ["rest_speed"])
+    for v in BAD_SCENARIO_NUMBERS + ["-1"]
+    if not (v == "-1" and path in (["finger", "bends_deg", 1], ["finger", "torques", 2]))
+]  # fmt: skip
+LIFT_CASES += [
+    ("finger.link_lengths: []", _with_raw(_LIFT, ["finger", "link_lengths"], "[]"), "finger"),
+    ("finger.contact_offset: 5", _with_raw(_LIFT, ["finger", "contact_offset"], "5"), "finger.contact_offset"),
+    ("grasp: fig3c", _with_raw(_LIFT, ["grasp"], "package://rolldrake/grasps/fig3c.yaml"), "grasp"),
+    ("kp", _with_raw(_LIFT, ["kp"], "1"), "kp"),
+]
+
+
+@pytest.mark.parametrize(
+    "command,label,text,field",
+    [("experiment", *c) for c in EXPERIMENT_CASES] + [("lift", *c) for c in LIFT_CASES],
+    ids=[f"experiment {c[0]}" for c in EXPERIMENT_CASES] + [f"lift {c[0]}" for c in LIFT_CASES],
+)
+def test_bad_experiment_and_lift_scenarios_one_line(tmp_path, capsys, command, label, text, field):
+    p = tmp_path / "bad.yaml"
+    p.write_text(text)
+    status, out, err = _run(capsys, [command, "--scenario", str(p), "--out", str(tmp_path / "o")])
+    assert status == 2, err
+    assert len(err.splitlines()) == 1 and err.startswith(f"error: {p}: {field}"), err
+
+
 #: bad grasps named by a scenario: the message names the scenario's grasp field, then the grasp's own
 GRASPS_IN_SCENARIOS = [
     ("grasp with a bad radius", ["objects", 0, "radius"], "-1", "objects[0].radius"),
@@ -351,7 +472,7 @@ GRASPS_IN_SCENARIOS = [
 @pytest.fixture
 def no_build(monkeypatch):
     """A bad scenario must be refused before any Drake system is built."""
-    import rolldrake.simulation.tracking as tracking
+    import rolldrake.simulation.runs.tracking as tracking
 
     def refuse(*a, **k):
         raise AssertionError("the run was built: the bad input was not caught by validation")

@@ -6,12 +6,21 @@ import sys
 
 import pytest
 import yaml
-
 from conftest import GRASPS, ROOT
 
 KEYS = {
-    "file", "size_D_B", "rank_D_B", "size_DL_DB", "rank_DL_DB", "I_M", "I_I", "I_IO",
-    "condition_1", "condition_2", "condition_3", "margin",
+    "file",
+    "size_D_B",
+    "rank_D_B",
+    "size_DL_DB",
+    "rank_DL_DB",
+    "I_M",
+    "I_I",
+    "I_IO",
+    "condition_1",
+    "condition_2",
+    "condition_3",
+    "margin",
 }
 
 
@@ -59,19 +68,39 @@ DELETE = object()
 BAD = [
     ("missing field", ["friction"], DELETE, "friction: missing field"),
     ("unknown field", ["colour"], "red", "colour: unknown field"),
-    ("unknown object", ["finger_contacts", 0, "object"], "middle", "finger_contacts[0].object: unknown object 'middle'"),
-    ("pair twice", ["object_contacts"], [["left", "right"], ["right", "left"]], "object_contacts[1]: pair 'right', 'left' is listed twice"),
+    (
+        "unknown object",
+        ["finger_contacts", 0, "object"],
+        "middle",
+        "finger_contacts[0].object: unknown object 'middle'",
+    ),
+    (
+        "pair twice",
+        ["object_contacts"],
+        [["left", "right"], ["right", "left"]],
+        "object_contacts[1]: pair 'right', 'left' is listed twice",
+    ),
     ("zero radius", ["objects", 0, "radius"], 0.0, "objects[0].radius: must be positive"),
     ("negative mass", ["objects", 1, "mass"], -1.0, "objects[1].mass: must be positive"),
     ("overlap", ["objects", 1, "position"], [0.05, 0.0], "objects[1].position: objects 'left' and 'right' overlap"),
-    ("not touching", ["objects", 1, "position"], [0.2, 0.0], "object_contacts[0]: objects 'left' and 'right' do not touch"),
+    (
+        "not touching",
+        ["objects", 1, "position"],
+        [0.2, 0.0],
+        "object_contacts[0]: objects 'left' and 'right' do not touch",
+    ),
     ("nan", ["objects", 0, "position"], [float("nan"), 0.0], "objects[0].position[0]: must be finite"),
     ("inf", ["friction"], float("inf"), "friction: must be finite"),
     ("wrong length", ["objects", 0, "position"], [-0.1, 0.0, 0.0], "objects[0].position: expected 2 components, got 3"),
     ("dimension", ["dimension"], 4, "dimension: must be 2 (planar) or 3 (spatial)"),
     ("string number", ["objects", 0, "mass"], "heavy", "objects[0].mass: expected a number"),
     ("zeta coordinate", ["zeta"], ["left.x", "left.q"], "zeta[1]: unknown coordinate 'q'"),
-    ("zeta dependent", ["zeta"], ["left.x", "left.y", "left.phi", "right.x"], "zeta: [-D_L D_B; E_L E_B] is not full column rank"),
+    (
+        "zeta dependent",
+        ["zeta"],
+        ["left.x", "left.y", "left.phi", "right.x"],
+        "zeta: [-D_L D_B; E_L E_B] is not full column rank",
+    ),
 ]
 
 
@@ -104,12 +133,15 @@ def test_unreadable_and_invalid_yaml(tmp_path):
     assert "broken.yaml: dimension: invalid YAML at line" in err[1]
 
 
-@pytest.mark.parametrize("argv,says", [
-    (["track", "--duration", "abc"], "error: rolldrake track: argument --duration: invalid float value: 'abc'"),
-    (["track", "--contact", "foo"], "error: rolldrake track: argument --contact: invalid choice: 'foo'"),
-    (["analyze", "--bogus", "x.yaml"], "error: rolldrake: unrecognized arguments: --bogus"),
-    (["nosuch"], "error: rolldrake: argument command: invalid choice: 'nosuch'"),
-])
+@pytest.mark.parametrize(
+    "argv,says",
+    [
+        (["track", "--duration", "abc"], "error: rolldrake track: argument --duration: invalid float value: 'abc'"),
+        (["track", "--contact", "foo"], "error: rolldrake track: argument --contact: invalid choice: 'foo'"),
+        (["analyze", "--bogus", "x.yaml"], "error: rolldrake: unrecognized arguments: --bogus"),
+        (["nosuch"], "error: rolldrake: argument command: invalid choice: 'nosuch'"),
+    ],
+)
 def test_bad_flags_are_one_line_exit_2(argv, says, capsys):
     from rolldrake.cli import main
 
@@ -119,13 +151,16 @@ def test_bad_flags_are_one_line_exit_2(argv, says, capsys):
     assert e.value.code == 2 and len(err.strip().splitlines()) == 1 and err.startswith(says), err
 
 
-@pytest.mark.parametrize("argv,says", [
-    (["--duration", "0"], "error: --duration: must be > 0 and <= 100000 s, got 0"),
-    (["--duration", "inf"], "error: --duration: must be > 0 and <= 100000 s, got inf"),
-    (["--joints", "1"], "error: --joints: must be >= 2 and <= 10, got 1"),
-    (["--hand", "nofile.sdf"], "error: --hand: nofile.sdf: (file): cannot read file"),
-    (["--grasp", "nofile.yaml"], "error: --grasp: nofile.yaml: (file): cannot read file"),
-])
+@pytest.mark.parametrize(
+    "argv,says",
+    [
+        (["--duration", "0"], "error: --duration: must be > 0 and <= 100000 s, got 0"),
+        (["--duration", "inf"], "error: --duration: must be > 0 and <= 100000 s, got inf"),
+        (["--joints", "1"], "error: --joints: must be >= 2 and <= 10, got 1"),
+        (["--hand", "nofile.sdf"], "error: --hand: nofile.sdf: (file): cannot read file"),
+        (["--grasp", "nofile.yaml"], "error: --grasp: nofile.yaml: (file): cannot read file"),
+    ],
+)
 def test_bad_flag_values_are_named_by_the_flag(argv, says, capsys, tmp_path, monkeypatch):
     """A bad flag value names the flag, not the scenario file it overrides."""
     from rolldrake.cli import main

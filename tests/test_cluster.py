@@ -12,7 +12,6 @@ import time
 import pandas as pd
 import pytest
 import yaml
-
 from conftest import GRASPS, ROOT
 
 BIN = os.path.dirname(sys.executable)
@@ -31,11 +30,23 @@ def scheduler(tmp_path_factory):
     addr = f"tcp://127.0.0.1:{port}"
     log = tmp_path_factory.mktemp("dask")
     dask = os.path.join(BIN, "dask")
-    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
-                              stdout=open(log / "s.log", "w"), stderr=subprocess.STDOUT, cwd=ROOT)]  # fmt: skip
+    procs = [
+        subprocess.Popen(
+            [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+            stdout=open(log / "s.log", "w"),
+            stderr=subprocess.STDOUT,
+            cwd=ROOT,
+        )
+    ]
     for k in range(2):
-        procs.append(subprocess.Popen([dask, "worker", addr, "--nthreads", "1", "--nworkers", "1", "--no-dashboard"],
-                                      stdout=open(log / f"w{k}.log", "w"), stderr=subprocess.STDOUT, cwd=ROOT))  # fmt: skip
+        procs.append(
+            subprocess.Popen(
+                [dask, "worker", addr, "--nthreads", "1", "--nworkers", "1", "--no-dashboard"],
+                stdout=open(log / f"w{k}.log", "w"),
+                stderr=subprocess.STDOUT,
+                cwd=ROOT,
+            )
+        )
     from distributed import Client
 
     client = Client(addr, timeout="60s")
@@ -57,10 +68,20 @@ def rolldrake(*args, **kw):
 
 def test_map_through_the_scheduler_equals_the_local_run(tmp_path, scheduler):
     spec = tmp_path / "map.yaml"
-    spec.write_text(yaml.safe_dump({"grasp": str(GRASPS / "fig3c.yaml"), "vary": {
-        "finger_contacts[0].angle_deg": {"from": 120, "to": 300, "steps": 13},
-        "objects[1].position[0]": {"values": [0.1, 0.12]},  # the second value: discs apart, every cell invalid
-        "friction": {"from": 0.05, "to": 1.0, "steps": 5}}}))  # fmt: skip
+    spec.write_text(
+        yaml.safe_dump(
+            {
+                "grasp": str(GRASPS / "fig3c.yaml"),
+                "vary": {
+                    "finger_contacts[0].angle_deg": {"from": 120, "to": 300, "steps": 13},
+                    "objects[1].position[0]": {
+                        "values": [0.1, 0.12]
+                    },  # the second value: discs apart, every cell invalid
+                    "friction": {"from": 0.05, "to": 1.0, "steps": 5},
+                },
+            }
+        )
+    )
     local = rolldrake("map", str(spec), "--out", str(tmp_path / "local"), "--workers", "1", "--no-plot")
     assert local.returncode == 0, local.stderr
     remote = rolldrake("map", str(spec), "--out", str(tmp_path / "remote"), "--scheduler", scheduler)
@@ -107,11 +128,23 @@ def test_sweep_through_the_scheduler_equals_the_local_run(tmp_path, scheduler):
 
 def test_ctrl_c_leaves_a_readable_partial_csv(tmp_path, scheduler):
     spec = tmp_path / "sweep.yaml"
-    spec.write_text(yaml.safe_dump({**SWEEP, "set": {"hand": "", "duration": 0.3},
-                                    "vary": {"initial_error[left.phi]": {"from": -0.04, "to": 0.04, "steps": 12}}}))  # fmt: skip
+    spec.write_text(
+        yaml.safe_dump(
+            {
+                **SWEEP,
+                "set": {"hand": "", "duration": 0.3},
+                "vary": {"initial_error[left.phi]": {"from": -0.04, "to": 0.04, "steps": 12}},
+            }
+        )
+    )
     out = tmp_path / "out"
-    p = subprocess.Popen([sys.executable, "-m", "rolldrake", "sweep", str(spec), "--out", str(out), "--scheduler", scheduler],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)  # fmt: skip
+    p = subprocess.Popen(
+        [sys.executable, "-m", "rolldrake", "sweep", str(spec), "--out", str(out), "--scheduler", scheduler],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+    )
     csv = out / "sweep.csv"
     t0 = time.time()
     while time.time() - t0 < 120:
@@ -129,9 +162,12 @@ def test_ctrl_c_leaves_a_readable_partial_csv(tmp_path, scheduler):
 def test_engine_records_failed_cells_and_goes_on():
     from distributed import Client, LocalCluster
 
-    from rolldrake.cluster import run_cells
+    from rolldrake.grids.cluster import run_cells
 
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cl, Client(cl) as client:
+    with (
+        LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cl,
+        Client(cl) as client,
+    ):
         cells = [0.0, 1.0, -1.0, 4.0, 0.5]
         res, interrupted = run_cells(cells, _cell, client, timeout=0.2, progress=False)
     assert not interrupted
@@ -150,8 +186,8 @@ def _cell(x):
 
 
 def test_tracking_cell_stops_at_its_deadline(tmp_path):
-    from rolldrake.cluster import run_guarded
-    from rolldrake.sweeps import sweep_spec_from_dict, tracking_cell
+    from rolldrake.grids.cluster import run_guarded
+    from rolldrake.grids.sweeps import sweep_spec_from_dict, tracking_cell
 
     spec = sweep_spec_from_dict({**SWEEP, "set": {"hand": "", "duration": 60.0}, "vary": {"kp": {"values": [1000.0]}}})
     res = run_guarded(tracking_cell, spec.cells()[0], timeout=2.0)
@@ -161,12 +197,38 @@ def test_tracking_cell_stops_at_its_deadline(tmp_path):
 
 
 BAD_SWEEPS = [
-    ("unknown field", {"initial_eror[left.phi]": {"values": [0.0]}}, "vary.initial_eror[left.phi]: unknown path: 'initial_eror' is not a scenario field"),
-    ("unknown zeta", {"initial_error[left.q]": {"values": [0.0]}}, "vary: the cell {'initial_error[left.q]': 0.0}: initial_error.left.q: unknown zeta component"),
-    ("unknown grasp path", {"grasp.objects[5].mass": {"values": [1.0]}}, "vary.grasp.objects[5].mass: unknown path in the grasp file"),
+    (
+        "unknown field",
+        {"initial_eror[left.phi]": {"values": [0.0]}},
+        "vary.initial_eror[left.phi]: unknown path: 'initial_eror' is not a scenario field",
+    ),
+    (
+        "unknown zeta",
+        {"initial_error[left.q]": {"values": [0.0]}},
+        "vary: the cell {'initial_error[left.q]': 0.0}: initial_error.left.q: unknown zeta component",
+    ),
+    (
+        "unknown grasp path",
+        {"grasp.objects[5].mass": {"values": [1.0]}},
+        "vary.grasp.objects[5].mass: unknown path in the grasp file",
+    ),
     ("empty range", {"kp": {"from": 1, "to": 2, "steps": 0}}, "vary.kp.steps: empty range"),
-    ("too many", {"kp": {"values": [1.0]}, "kv": {"values": [1.0]}, "duration": {"values": [1.0]}, "grasp.friction": {"values": [1.0]}}, "vary: 4 parameters"),
-    ("bad value", {"plant.contact_model": {"values": ["soft"]}}, "vary: the cell {'plant.contact_model': 'soft'}: plant.contact_model: must be one of 'point', 'hydroelastic', 'hydroelastic_with_fallback', got 'soft'"),
+    (
+        "too many",
+        {
+            "kp": {"values": [1.0]},
+            "kv": {"values": [1.0]},
+            "duration": {"values": [1.0]},
+            "grasp.friction": {"values": [1.0]},
+        },
+        "vary: 4 parameters",
+    ),
+    (
+        "bad value",
+        {"plant.contact_model": {"values": ["soft"]}},
+        "vary: the cell {'plant.contact_model': 'soft'}: plant.contact_model: must be one of 'point', "
+        "'hydroelastic', 'hydroelastic_with_fallback', got 'soft'",
+    ),
 ]
 
 
@@ -189,12 +251,40 @@ def test_python_api_returns_the_map_as_a_dataframe():
     from rolldrake.analysis.grasp import grasp_from_dict
 
     spec = {"grasp": str(GRASPS / "fig3c.yaml"), "vary": {"friction": {"values": [0.05, 0.5]}}}
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cl, Client(cl) as client:
+    with (
+        LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cl,
+        Client(cl) as client,
+    ):
         df = rolldrake.map_conditions(spec, client=client, progress=False)
     base = yaml.safe_load((GRASPS / "fig3c.yaml").read_text())
     assert df["friction"].tolist() == [0.05, 0.5]
     for k, mu in enumerate((0.05, 0.5)):
         want = reference_row(grasp_from_dict({**base, "friction": mu}))
         got = df.iloc[k]
-        assert [got[c] for c in ("I_M", "I_I", "I_IO", "condition_3")] == [want[c] for c in ("I_M", "I_I", "I_IO", "condition_3")]
+        assert [got[c] for c in ("I_M", "I_I", "I_IO", "condition_3")] == [
+            want[c] for c in ("I_M", "I_I", "I_IO", "condition_3")
+        ]
         assert got["margin"] == pytest.approx(want["margin"], abs=1e-7)
+
+
+def test_sweep_cells_are_built_in_memory(monkeypatch):
+    """No temporary files: each cell's scenario and grasp are loaded from data
+    (`load_scenario(data)`, `grasp_from_dict`); a bad cell names the spec, the
+    cell and the field."""
+    import tempfile
+
+    from rolldrake.grids.sweeps import cell_scenario, sweep_spec_from_dict
+    from rolldrake.simulation.scenario import ScenarioError
+
+    def no_temp(*a, **k):
+        raise AssertionError("a temporary file was made")
+
+    for name in ("mkstemp", "mkdtemp", "NamedTemporaryFile", "TemporaryDirectory"):
+        monkeypatch.setattr(tempfile, name, no_temp)
+    spec = sweep_spec_from_dict({**SWEEP, "vary": {"grasp.friction": {"values": [0.4, -1.0, 0.6]}}}, "s.yaml")
+    sc, grasp = cell_scenario(spec.cells()[0])
+    assert sc.grasp_object is grasp and grasp.finger_contacts[0].friction == 0.4 and sc.duration == 0.1
+    with pytest.raises(ScenarioError) as e:
+        cell_scenario(spec.cells()[1])
+    msg = str(e.value)
+    assert msg.startswith("s.yaml: vary: the cell {'grasp.friction': -1.0}: grasp: ") and "friction: must be" in msg

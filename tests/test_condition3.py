@@ -2,15 +2,15 @@
 unbounded/infeasible handling, the margin, and eq. 11."""
 
 import numpy as np
-import yaml
 import pytest
+import yaml
+from conftest import GRASPS, random_grasp
 
 import rolldrake
-from conftest import GRASPS, random_grasp
-from rolldrake.analysis.report import condition_3_problem
-from rolldrake.simulation.contact_map import object_contact_force
 from rolldrake.analysis import forces
 from rolldrake.analysis.forces import condition_3, condition_3_direct
+from rolldrake.analysis.report import condition_3_problem
+from rolldrake.simulation.numerics.contact_map import object_contact_force
 
 
 def load(name):
@@ -55,7 +55,7 @@ def test_fig3a_directions_by_hand():
         assert d.feasible == bool(np.all(lam >= -1e-9)), (k, sign, lam)
         if d.feasible:
             assert np.allclose(np.r_[d.lambda_2, d.lambda_1][np.argsort(np.r_[p.i2, p.i1])], lam)
-    assert not res.unbounded and res.margin == 0.0
+    assert not res.unbounded and res.margin == 0.0  # exact: a failing Condition 3 returns the literal 0.0
     assert res.satisfied is False
 
 
@@ -115,17 +115,19 @@ def test_margin_of_a_two_finger_squeeze_by_hand(mu):
 
 def test_margin_is_zero_where_condition_3_fails():
     r = rolldrake.analyze(rolldrake.analysis.grasp_from_dict(_two_finger_disc(20.0, 0.3)))  # tan 20 deg = 0.364 > 0.3
-    assert r.condition_3 is False and r.condition_3_result.margin == 0.0
+    assert r.condition_3 is False and r.condition_3_result.margin == 0.0  # exact: literal 0.0 on failure
     for name in ("fig3a", "fig3b", "fig9"):
         r = rolldrake.analyze(load(name))
-        assert r.condition_3 is False and r.to_dict()["margin"] == 0.0
+        assert r.condition_3 is False and r.to_dict()["margin"] == 0.0  # exact: literal 0.0
 
 
 def test_margin_is_one_for_a_frictionless_squeeze():
     """Fig. 3(c)'s fingers push through the disc centres: a pure normal squeeze
     holds it, so no friction is needed at any mu (margin 1)."""
     for mu in (0.05, 0.5, 3.0):
-        res = rolldrake.analyze(rolldrake.analysis.grasp_from_dict({**_fig3c_dict(), "friction": mu})).condition_3_result
+        res = rolldrake.analyze(
+            rolldrake.analysis.grasp_from_dict({**_fig3c_dict(), "friction": mu})
+        ).condition_3_result
         assert res.margin == 1.0 and res.squeeze_kappa <= 1e-9
 
 
@@ -140,7 +142,12 @@ def test_margin_orders_grasps_by_friction():
     sphere = yaml.safe_load((GRASPS / "sphere3.yaml").read_text())
     for d in (base, sphere):
         mus = np.array([0.5, 1.0, 2.0])
-        margins = np.array([rolldrake.analyze(rolldrake.analysis.grasp_from_dict({**d, "friction": mu})).condition_3_result.margin for mu in mus])
+        margins = np.array(
+            [
+                rolldrake.analyze(rolldrake.analysis.grasp_from_dict({**d, "friction": mu})).condition_3_result.margin
+                for mu in mus
+            ]
+        )
         assert np.all(np.diff(margins) > 0.03), margins
         needed = (1 - margins) * mus
         assert np.allclose(needed, needed[0], rtol=0.02), needed
@@ -264,7 +271,13 @@ def test_program_clp_gives_up_on_is_solved_and_agrees_with_its_neighbours():
     base = yaml.safe_load((GRASPS / "lift.yaml").read_text())
 
     def infeasible(a):
-        g = {**base, "finger_contacts": [{**base["finger_contacts"][0], "angle_deg": a}, {**base["finger_contacts"][1], "angle_deg": -(a - 180)}]}
+        g = {
+            **base,
+            "finger_contacts": [
+                {**base["finger_contacts"][0], "angle_deg": a},
+                {**base["finger_contacts"][1], "angle_deg": -(a - 180)},
+            ],
+        }
         d = rolldrake.analyze(rolldrake.analysis.grasp_from_dict(g)).to_dict()
         return d["condition_3"], set(d["infeasible_directions"])
 

@@ -1,9 +1,9 @@
 """Constraint matrices against hand-derived entries and the Fig. 9 structure."""
 
 import numpy as np
+from conftest import GRASPS
 
 import rolldrake
-from conftest import GRASPS
 from rolldrake.analysis.constraints import constraint_matrices, contact_block, skew
 
 

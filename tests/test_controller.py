@@ -8,14 +8,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from conftest import GRASPS
-from rolldrake.simulation.generated_hand import GeneratedHand
-from rolldrake.simulation.kernels import eq25, internal_world
-from rolldrake.simulation.reference import Reference
+
+from rolldrake.simulation.numerics.data import Eq26Terms
+from rolldrake.simulation.numerics.kernels import eq25, internal_world
+from rolldrake.simulation.numerics.reference import Reference
+from rolldrake.simulation.numerics.smallmat import matmul, matvec, null_space, row_solve, solve, tmatmul, tmatvec
+from rolldrake.simulation.plant.generated_hand import GeneratedHand
+from rolldrake.simulation.runs.tracking import initial_plant_state, make_simulator, make_tracking_diagram
 from rolldrake.simulation.scenario import Scenario, load_scenario
-from rolldrake.simulation.smallmat import matmul, matvec, null_space, row_solve, solve, tmatmul, tmatvec
-from rolldrake.simulation.tracking import initial_plant_state, make_simulator, make_tracking_diagram
 
 
 def test_small_matrix_helpers_match_numpy():
@@ -65,12 +66,13 @@ def test_eq25_torque_realizes_F_and_keeps_the_internal_part(fig6):
     sc, ts, x = fig6
     c, g = ts.controller, ts.estimator.geometry(x)
     rng = np.random.default_rng(2)
-    Jc, JbarT, W, F, _ = c.terms(x, g, np.r_[g.zeta + 1e-3, np.zeros(8)])
+    Jc, JbarT, W, F, (M_B, h_B) = c.terms(x, g, np.r_[g.zeta + 1e-3, np.zeros(8)])
     local = rng.normal(size=8)
     f_int = internal_world(local, g.u)
-    tau = eq25(Jc, JbarT, W, F, f_int, np.zeros(8), ts.hand.start, c._act_of_fv, c._nu)
+    consts = c._consts
+    tau = eq25(Eq26Terms(Jc=Jc, JbarT=JbarT, W=W, F=F, M_B=M_B, h_B=h_B), f_int, np.zeros(8), consts)
     J_F = Reference(ts.plant, ts.hand, ts.grasp, ts.zeta).J_F(x)
-    f = np.linalg.solve(J_F.T, tau[c._act_of_fv])
+    f = np.linalg.solve(J_F.T, tau[consts.act_of_fv])
     assert np.allclose(W @ f, F, atol=1e-9)
     N = np.linalg.svd(W)[2][W.shape[0] :].T
     assert np.allclose(N.T @ (f - f_int), 0, atol=1e-9)
@@ -88,11 +90,12 @@ def test_self_motion_torque_moves_no_contact_point():
     ts = make_tracking_diagram(sc, None)
     x = initial_plant_state(ts, sc)
     c, g = ts.controller, ts.estimator.geometry(x)
-    Jc, JbarT, W, F, _ = c.terms(x, g, np.r_[g.zeta, np.zeros(6)])
+    Jc, JbarT, W, F, (M_B, h_B) = c.terms(x, g, np.r_[g.zeta, np.zeros(6)])
     tau0 = np.random.default_rng(4).normal(size=9)
-    tau = eq25(Jc, JbarT, W, np.zeros(3), np.zeros(6), tau0, ts.hand.start, c._act_of_fv, c._nu)[c._act_of_fv]
+    terms = Eq26Terms(Jc=Jc, JbarT=JbarT, W=W, F=np.zeros(3), M_B=M_B, h_B=h_B)
+    tau = eq25(terms, np.zeros(6), tau0, c._consts)[c._consts.act_of_fv]
     ref = Reference(ts.plant, ts.hand, ts.grasp, ts.zeta)
-    t = ref.eq26(x, np.zeros(9), c._kp, c._kv)
+    t = ref.eq26(x, np.zeros(9), c._gains.kp, c._gains.kv)
     assert np.abs(tau).max() > 0.1 * np.abs(tau0).max()
     unprojected = np.abs(t["J_F"] @ np.linalg.solve(t["M_F"], tau0)).max()
     assert np.abs(t["J_F"] @ np.linalg.solve(t["M_F"], tau)).max() < 1e-9 * unprojected
@@ -111,7 +114,7 @@ def test_controller_tau_is_eq25_of_its_inputs(fig6):
     theta_0 = ctx.get_discrete_state(c._theta_0).value()
     assert np.abs(local).max() > 1.0  # the QP's squeeze is in use
     ref = Reference(ts.plant, ts.hand, ts.grasp, ts.zeta)
-    want = ref.tau(x, desired, c._kp, c._kv, internal_world(local, g.u), theta_0, c._kp_self, c._kv_self)
+    want = ref.tau(x, desired, c._gains, internal_world(local, g.u), theta_0)
     assert np.allclose(c.tau(ctx), want, rtol=1e-6, atol=1e-6 * np.abs(want).max())
 
 
@@ -124,7 +127,9 @@ def test_contact_monitor_matches_plant_kinematics(joints):
     if joints == 2:
         sc = load_scenario(contact_model="hydroelastic")
     else:
-        sc = Scenario(grasp=str(GRASPS / "fig3c.yaml"), generated_hand=GeneratedHand(joints=3), moves=load_scenario().moves)
+        sc = Scenario(
+            grasp=str(GRASPS / "fig3c.yaml"), generated_hand=GeneratedHand(joints=3), moves=load_scenario().moves
+        )
         sc.plant.contact_model = "hydroelastic"
     ts = make_tracking_diagram(sc, None)
     sim = make_simulator(ts, sc)
@@ -161,4 +166,3 @@ def test_contact_monitor_matches_plant_kinematics(joints):
     assert np.all(fn > 1.0)
     assert np.allclose(out[:k], fn, rtol=1e-9)
     assert np.allclose(out[k : 2 * k], slip, rtol=1e-6, atol=1e-12) and out[2 * k] == 0  # no unexpected contact
-

@@ -12,13 +12,17 @@ import subprocess
 import sys
 
 import pytest
-
 from conftest import ROOT
-from rolldrake.simulation import diagrams
-from rolldrake.simulation.diagrams import RUNS, compact_dot, layout, run_diagram, structure, svg_edges, svg_page
+
+from rolldrake.simulation.diagrams import RUNS, run_diagram
+from rolldrake.simulation.outputs import block_diagram
+from rolldrake.simulation.outputs.block_diagram import compact_dot, layout, structure, svg_edges, svg_page
 
 DIAGRAMS = ROOT / "diagrams"
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+# headless, and no background connections (the machine has no network but loopback)
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking"]
+CHROMIUM_FLAGS += ["--disable-component-update", "--disable-sync"]
 
 
 def connection_set(d: dict) -> set[tuple]:
@@ -30,7 +34,10 @@ def wiring_diff(code: dict, committed: dict) -> str:
     added, removed = connection_set(code) - connection_set(committed), connection_set(committed) - connection_set(code)
     sys_added = set(code["systems"].items()) - set(committed["systems"].items())
     sys_removed = set(committed["systems"].items()) - set(code["systems"].items())
-    return f"connections added {sorted(added)}, removed {sorted(removed)}; systems added {sorted(sys_added)}, removed {sorted(sys_removed)}"
+    return (
+        f"connections added {sorted(added)}, removed {sorted(removed)}; "
+        f"systems added {sorted(sys_added)}, removed {sorted(sys_removed)}"
+    )
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +52,9 @@ def test_run_wiring_matches_committed_structure(built, run):
     (a connection added or removed, a system renamed or replaced fails this)."""
     code = built[run].to_dict()
     committed = json.loads((DIAGRAMS / f"{run}.json").read_text(encoding="utf-8"))
-    assert code == committed, f"{wiring_diff(code, committed)}: run `rolldrake diagram --run {run}` and commit diagrams/"
+    assert code == committed, (
+        f"{wiring_diff(code, committed)}: run `rolldrake diagram --run {run}` and commit diagrams/"
+    )
 
 
 @pytest.mark.parametrize("run", sorted(RUNS))
@@ -75,9 +84,14 @@ def test_compact_track_diagram_shows_connected_ports_only(built):
     assert ports("plant (outputs)") == {"geometry_pose", "deformable_body_configuration", "state", "contact_results"}
     assert ports("plant (inputs)") == {"geometry_query", "actuation"}
     assert "plant" not in cells
-    for unconnected in ("WorldModelInstance_actuation", "body_poses", "f2_generalized_contact_forces", "reaction_forces"):
+    for unconnected in (
+        "WorldModelInstance_actuation",
+        "body_poses",
+        "f2_generalized_contact_forces",
+        "reaction_forces",
+    ):
         assert unconnected not in dot
-    assert diagrams.loop_systems(st) == {"plant", "ζ estimator", "eq. 25 controller"}
+    assert block_diagram.loop_systems(st) == {"plant", "ζ estimator", "eq. 25 controller"}
     for name in ("ζ estimator", "eq. 25 controller", "contact monitor", "run checks", "ζ_d trajectory"):
         assert name in cells
     assert "internal-force QP" in cells["eq. 25 controller"] and "(eq. 25)" in cells["eq. 25 controller"]
@@ -108,7 +122,7 @@ def test_any_diagram_is_drawn_from_its_connections():
     dot = compact_dot(st)
     assert 'PORT="u1"' not in dot and 'PORT="u0"' in dot and 'PORT="u2"' in dot  # the unconnected input is not drawn
     assert {html.unescape(t).strip("\xa0") for t in re.findall(r"label=<([^<>]+)>", dot)} >= {"y0 (2)", "sum (2)"}
-    assert "branch" not in dot and diagrams.loop_systems(st) == set()
+    assert "branch" not in dot and block_diagram.loop_systems(st) == set()
     svg = subprocess.run(["dot", "-Tsvg"], input=dot, capture_output=True, text=True, check=True).stdout
     assert svg_edges(svg) == {("a:y0", "sum:u0"), ("c:y0", "sum:u2"), ("sum:y0", "log sum:u0")}
 
@@ -117,7 +131,7 @@ def test_structure_test_sees_a_connection_added_or_removed(monkeypatch):
     """Wire the track run differently (one more logged signal; the contact
     monitor without its geometry input): the comparison with the committed
     structure names exactly that connection."""
-    from rolldrake.simulation import builders, tracking
+    from rolldrake.simulation.runs import builders, tracking
 
     committed = json.loads((DIAGRAMS / "track.json").read_text(encoding="utf-8"))
     real_loggers = tracking.add_loggers
@@ -128,7 +142,9 @@ def test_structure_test_sees_a_connection_added_or_removed(monkeypatch):
 
     monkeypatch.setattr(tracking, "add_loggers", more_loggers)
     code = structure(run_diagram("track")).to_dict()
-    assert connection_set(code) - connection_set(committed) == {("ζ estimator", "zeta_dot", "logger zeta_dot", "data", 4)}
+    assert connection_set(code) - connection_set(committed) == {
+        ("ζ estimator", "zeta_dot", "logger zeta_dot", "data", 4)
+    }
     assert connection_set(committed) <= connection_set(code)
     monkeypatch.setattr(tracking, "add_loggers", real_loggers)
 
@@ -139,16 +155,29 @@ def test_structure_test_sees_a_connection_added_or_removed(monkeypatch):
 
     monkeypatch.setattr(tracking, "add_contact_monitor", monitor_without_geometry)
     code = structure(run_diagram("track")).to_dict()
-    assert connection_set(committed) - connection_set(code) == {("ζ estimator", "geometry", "contact monitor", "geometry", None)}
+    assert connection_set(committed) - connection_set(code) == {
+        ("ζ estimator", "geometry", "contact monitor", "geometry", None)
+    }
     assert connection_set(code) <= connection_set(committed)
 
 
 def test_diagram_command_writes_the_compact_diagram(tmp_path):
-    out = subprocess.run([sys.executable, "-m", "rolldrake", "diagram", "--out", str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
+    out = subprocess.run(
+        [sys.executable, "-m", "rolldrake", "diagram", "--out", str(tmp_path)], capture_output=True, text=True, cwd=ROOT
+    )
     assert out.returncode == 0, out.stderr
-    assert json.loads((tmp_path / "track.json").read_text(encoding="utf-8")) == json.loads((DIAGRAMS / "track.json").read_text(encoding="utf-8"))
-    assert svg_edges((tmp_path / "track.svg").read_text(encoding="utf-8")) == svg_edges((DIAGRAMS / "track.svg").read_text(encoding="utf-8"))
-    out = subprocess.run([sys.executable, "-m", "rolldrake", "diagram", "--full", "--out", str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
+    assert json.loads((tmp_path / "track.json").read_text(encoding="utf-8")) == json.loads(
+        (DIAGRAMS / "track.json").read_text(encoding="utf-8")
+    )
+    assert svg_edges((tmp_path / "track.svg").read_text(encoding="utf-8")) == svg_edges(
+        (DIAGRAMS / "track.svg").read_text(encoding="utf-8")
+    )
+    out = subprocess.run(
+        [sys.executable, "-m", "rolldrake", "diagram", "--full", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
     assert out.returncode == 0, out.stderr
     full = (tmp_path / "track_full.dot").read_text(encoding="utf-8")
     assert "WorldModelInstance_actuation" in full and "ζ estimator" in full  # every port, Drake's drawing
@@ -158,27 +187,52 @@ def test_diagram_command_writes_the_compact_diagram(tmp_path):
 def test_diagram_for_any_grasp(tmp_path, built):
     """chain3 (three discs, six fingers, generated hand): the same systems and
     wiring as Fig. 6, with the grasp's sizes (ζ: 5, τ: 12 actuators)."""
-    out = subprocess.run([sys.executable, "-m", "rolldrake", "diagram", "--grasp", str(ROOT / "models/grasps/chain3.yaml"), "--out", str(tmp_path)],
-                         capture_output=True, text=True, cwd=ROOT)  # fmt: skip
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "rolldrake",
+            "diagram",
+            "--grasp",
+            str(ROOT / "models/grasps/chain3.yaml"),
+            "--out",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
     assert out.returncode == 0, out.stderr
     chain = json.loads((tmp_path / "track.json").read_text(encoding="utf-8"))
     fig6 = built["track"].to_dict()
     assert chain["systems"] == fig6["systems"]
     assert {tuple(c[:4]) for c in chain["connections"]} == {tuple(c[:4]) for c in fig6["connections"]}
     size = {(c[0], c[1]): c[4] for c in chain["connections"]}
-    assert size["ζ estimator", "zeta"] == 5 and size["eq. 25 controller", "tau"] == 12 and size["ζ_d trajectory", "y0"] == 15
+    assert (
+        size["ζ estimator", "zeta"] == 5
+        and size["eq. 25 controller", "tau"] == 12
+        and size["ζ_d trajectory", "y0"] == 15
+    )
 
 
 @pytest.mark.parametrize(
     "argv,message",
     [
-        (["--run", "experiment", "--grasp", "models/grasps/fig9.yaml"], "error: --grasp: the experiment run takes its grasp"),
+        (
+            ["--run", "experiment", "--grasp", "models/grasps/fig9.yaml"],
+            "error: --grasp: the experiment run takes its grasp",
+        ),
         (["--run", "nope"], "error: --run nope: unknown run (valid: track, experiment, lift, validate)"),
         (["--scenario", "nope.yaml"], "error: nope.yaml"),
     ],
 )
 def test_diagram_bad_input_one_line(tmp_path, argv, message):
-    out = subprocess.run([sys.executable, "-m", "rolldrake", "diagram", *argv, "--out", str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
+    out = subprocess.run(
+        [sys.executable, "-m", "rolldrake", "diagram", *argv, "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
     lines = [ln for ln in out.stderr.strip().splitlines() if not ln.startswith("INFO:drake")]
     assert out.returncode == 2 and len(lines) == 1 and lines[0].startswith(message), out.stderr
     assert not list(tmp_path.iterdir())
@@ -190,13 +244,13 @@ def measure_in_chromium(svg_file, tmp_path, width=1600):
     page = tmp_path / "page.html"
     page.write_text(svg_page(svg_file.read_text(encoding="utf-8"), width), encoding="utf-8")
     out = subprocess.run(
-        [
-            CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking",
-            "--disable-component-update", "--disable-sync", f"--user-data-dir={tmp_path / 'profile'}",
-            f"--window-size={width},1000", "--virtual-time-budget=2000", "--dump-dom", page.as_uri(),
-        ],
-        capture_output=True, text=True, timeout=120, check=True,
-    )  # fmt: skip
+        [CHROMIUM, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}"]
+        + [f"--window-size={width},1000", "--virtual-time-budget=2000", "--dump-dom", page.as_uri()],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    )
     m = re.search(r'<pre id="measure">(.*?)</pre>', out.stdout, re.S)
     assert m and m.group(1), out.stderr[-2000:]
     return json.loads(html.unescape(m.group(1)))

@@ -11,15 +11,21 @@ import sys
 
 import numpy as np
 import pytest
-
 from conftest import ROOT
+
 from rolldrake.analysis import analyze, load_grasp
-from rolldrake.simulation.experiment import ExperimentScenario, Servo, load_experiment, make_experiment_diagram, simulate_experiment
-from rolldrake.simulation.generated_hand import GeneratedHand
-from rolldrake.simulation.reference import Reference
+from rolldrake.simulation.numerics.reference import Reference
+from rolldrake.simulation.plant.generated_hand import GeneratedHand
+from rolldrake.simulation.runs.experiment import (
+    ExperimentScenario,
+    Servo,
+    load_experiment,
+    make_experiment_diagram,
+    simulate_experiment,
+)
+from rolldrake.simulation.runs.tracking import initial_plant_state
 from rolldrake.simulation.scenario import InternalForce, Move
-from rolldrake.simulation.tracking import initial_plant_state
-from rolldrake.simulation.velocity_servo import eq28
+from rolldrake.simulation.systems.velocity_servo import Eq28Gains, eq28
 
 
 @pytest.fixture(scope="module")
@@ -47,10 +53,19 @@ def _other_hand(name):
     SDF hand (two joints per finger, J_F square) and a generated three-joint
     hand for one disc held by three fingers."""
     if name == "fig3c":
-        return ExperimentScenario(grasp="package://rolldrake/grasps/fig3c.yaml", hand="package://rolldrake/hand_fig3c.sdf",
-                                  servo=Servo(kp=200.0, kd=5.0), internal_force=InternalForce(min_normal=4.0, period=0.04))  # fmt: skip
-    return ExperimentScenario(grasp="package://rolldrake/grasps/disc3.yaml", hand="", generated_hand=GeneratedHand(joints=3),
-                              servo=Servo(kp=200.0, kd=5.0), internal_force=InternalForce(min_normal=4.0, period=0.04))  # fmt: skip
+        return ExperimentScenario(
+            grasp="package://rolldrake/grasps/fig3c.yaml",
+            hand="package://rolldrake/hand_fig3c.sdf",
+            servo=Servo(kp=200.0, kd=5.0),
+            internal_force=InternalForce(min_normal=4.0, period=0.04),
+        )
+    return ExperimentScenario(
+        grasp="package://rolldrake/grasps/disc3.yaml",
+        hand="",
+        generated_hand=GeneratedHand(joints=3),
+        servo=Servo(kp=200.0, kd=5.0),
+        internal_force=InternalForce(min_normal=4.0, period=0.04),
+    )
 
 
 @pytest.mark.parametrize("hand", ["sec9", "fig3c", "disc3"])
@@ -70,7 +85,7 @@ def test_eq28_equals_the_dense_pseudo_inverse_of_the_plant_jacobian(sec9, hand, 
         desired = np.r_[g.zeta + rng.uniform(-1e-3, 1e-3, I_M), rng.uniform(-0.01, 0.01, I_M), np.zeros(I_M)]
         theta = x[es.hand.finger_q]
         theta_0 = theta + rng.uniform(-0.1, 0.1, theta.size)
-        cmd = eq28(g.contact_W, g.o, es.hand.start, g.D_LB, g.B, g.zeta, desired, k, feed_forward, theta, theta_0, 5.0)
+        cmd = eq28(x, es.estimator.consts, g, desired, Eq28Gains(k, feed_forward, 5.0), theta_0)
         J = ref.J_F(x)
         e = k * (desired[:I_M] - gr.zeta) + (desired[I_M : 2 * I_M] if feed_forward else 0.0)
         Jp = np.linalg.pinv(J)
@@ -90,7 +105,7 @@ def test_eq28_step_keeps_the_pads_on_the_discs_to_second_order(sec9):
     zeta_dot = np.array([0.004, -0.003, 0.2, 0.01])
     desired = np.r_[g.zeta, zeta_dot, np.zeros(4)]
     theta = x0[es.hand.finger_q]
-    cmd = eq28(g.contact_W, g.o, es.hand.start, g.D_LB, g.B, g.zeta, desired, np.zeros(4), True, theta, theta, 0.0)
+    cmd = eq28(x0, es.estimator.consts, g, desired, Eq28Gains(np.zeros(4), True, 0.0), theta)
     pdot = g.B @ zeta_dot
     radii = np.array([es.grasp.objects[fc.object].radius for fc in es.grasp.finger_contacts])
 
@@ -184,7 +199,7 @@ def test_cli_bad_input_is_one_line_exit_2(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text((ROOT / "models" / "scenarios" / "sec9.yaml").read_text().replace("kp: 1.0", "kp: -1.0"))
     out = run("experiment", "--scenario", str(bad), "--out", str(tmp_path / "o"))
-    assert out.returncode == 2 and _lines(out.stderr) == [f"error: {bad}: servo.kp: must be finite and positive, got -1.0"]
+    assert out.returncode == 2 and _lines(out.stderr) == [f"error: {bad}: servo.kp: must be > 0 and <= 1e+07, got -1"]
 
 
 def test_cli_without_preload_loses_contact_exit_1_logs_kept(tmp_path):

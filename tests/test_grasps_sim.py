@@ -9,20 +9,25 @@ import sys
 
 import numpy as np
 import pytest
-
 from conftest import GRASPS, ROOT
+
 from rolldrake.analysis import load_grasp
-from rolldrake.simulation.builders import minimum_jerk_moves
-from rolldrake.simulation.generated_hand import GeneratedHand, clearance, design_hand
-from rolldrake.simulation.initial import object_poses
+from rolldrake.simulation.plant.generated_hand import GeneratedHand, clearance, design_hand
+from rolldrake.simulation.plant.initial import object_poses
+from rolldrake.simulation.runs.builders import minimum_jerk_moves
+from rolldrake.simulation.runs.tracking import (
+    initial_plant_state,
+    make_simulator,
+    make_tracking_diagram,
+    simulate_tracking,
+)
 from rolldrake.simulation.scenario import Move, Scenario, load_scenario
-from rolldrake.simulation.tracking import initial_plant_state, make_simulator, make_tracking_diagram, simulate_tracking
 
 
 def test_hand_fig3c_sdf_is_a_generated_design():
     """hand_fig3c.sdf is the generator's finger with a 60 deg bend and a pad as
     long as the links, the middle of the pad on the object: same bases."""
-    from rolldrake.simulation.generated_hand import finger_design
+    from rolldrake.simulation.plant.generated_hand import finger_design
 
     sdf = make_tracking_diagram(load_scenario(), None)
     g = load_grasp(GRASPS / "fig3c.yaml")
@@ -35,7 +40,9 @@ def test_hand_fig3c_sdf_is_a_generated_design():
         assert np.allclose(f.pad, (0.0, 0.1))
 
 
-@pytest.mark.parametrize("grasp,joints", [("fig3c", 2), ("fig3c", 3), ("disc3", 2), ("disc3", 3), ("chain3", 2), ("chain3", 3)])
+@pytest.mark.parametrize(
+    "grasp,joints", [("fig3c", 2), ("fig3c", 3), ("disc3", 2), ("disc3", 3), ("chain3", 2), ("chain3", 3)]
+)
 def test_generated_hands_are_collision_free_and_touch_mid_pad(grasp, joints):
     g = load_grasp(GRASPS / f"{grasp}.yaml")
     gen = GeneratedHand(joints=joints)
@@ -59,7 +66,12 @@ def test_crowded_grasp_is_refused_with_the_finger_named(tmp_path):
         "finger_contacts:\n  - {finger: a, object: d, angle_deg: 0}\n  - {finger: b, object: d, angle_deg: 10}\n"
         "  - {finger: c, object: d, angle_deg: 130}\n  - {finger: e, object: d, angle_deg: 250}\n"
     )
-    out = subprocess.run([sys.executable, "-m", "rolldrake", "track", "--grasp", str(p), "--out", str(tmp_path / "o")], capture_output=True, text=True, cwd=ROOT)
+    out = subprocess.run(
+        [sys.executable, "-m", "rolldrake", "track", "--grasp", str(p), "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
     lines = [ln for ln in out.stderr.strip().splitlines() if not ln.startswith("INFO:drake")]
     assert out.returncode == 2 and len(lines) == 1, out.stderr
     assert "generated_hand: finger " in lines[0] and "no collision-free placement" in lines[0]
@@ -76,7 +88,8 @@ def test_three_link_hand_file_runs_like_the_generated_hand(tmp_path):
     for d in designs:
         yaw = d.a[0] - d.q[0]
         parts.append(
-            f'<include><uri>package://rolldrake/finger3.sdf</uri><name>{d.name}</name><pose>{d.o[0][0]:.12f} {d.o[0][1]:.12f} 0 0 0 {yaw:.12f}</pose></include>'
+            f"<include><uri>package://rolldrake/finger3.sdf</uri><name>{d.name}</name><pose>{d.o[0][0]:.12f} "
+            f"{d.o[0][1]:.12f} 0 0 0 {yaw:.12f}</pose></include>"
             f'<joint name="{d.name}_weld" type="fixed"><parent>world</parent><child>{d.name}::base</child></joint>'
         )
     hand = tmp_path / "hand3.sdf"
@@ -126,10 +139,12 @@ def test_object_poses_keep_contacts_and_hit_zeta():
     zeta = ("d0.x", "d0.y", "d0.phi", "d1.y", "d2.y")
     target = np.array([-0.2 + 0.003, -0.002, 0.05, 0.004, -0.003])
     p = object_poses(g, zeta, target).reshape(3, 3)
-    for (a, b) in ((0, 1), (1, 2)):
+    for a, b in ((0, 1), (1, 2)):
         assert np.isclose(np.linalg.norm(p[a, :2] - p[b, :2]), 0.2, atol=1e-12)
     assert np.allclose([p[0, 0], p[0, 1], p[0, 2], p[1, 1], p[2, 1]], target, atol=1e-12)
-    assert p[1, 2] == 0.0 and p[2, 2] == 0.0  # the free coordinates stay where they were
+    # the free coordinates stay where they were (0): they pass through a linear solve, so round-off
+    # of order eps * |target| (1e-35 seen) is allowed, far below any real drift (1e-6 rad)
+    assert abs(p[1, 2]) < 1e-12 and abs(p[2, 2]) < 1e-12
     # Fig. 6: x_B2 follows from the contact, phi_B2 = 0
     g = load_grasp(GRASPS / "fig3c.yaml")
     p = object_poses(g, ("left.x", "left.y", "left.phi", "right.y"), np.array([-0.096, -0.004, 0.04, 0.004]))
@@ -173,7 +188,20 @@ def test_minimum_jerk_moves_are_exact():
 def test_short_runs_of_new_grasps_track(tmp_path, grasp, joints, moves):
     """rolldrake track --grasp FILE --move ...: 0.5 s of a 1 s move, no
     failure, every contact kept, the error well under the move."""
-    args = [sys.executable, "-m", "rolldrake", "track", "--grasp", str(GRASPS / f"{grasp}.yaml"), "--joints", str(joints), "--duration", "0.5", "--out", str(tmp_path)]
+    args = [
+        sys.executable,
+        "-m",
+        "rolldrake",
+        "track",
+        "--grasp",
+        str(GRASPS / f"{grasp}.yaml"),
+        "--joints",
+        str(joints),
+        "--duration",
+        "0.5",
+        "--out",
+        str(tmp_path),
+    ]
     for mv in moves:
         args += ["--move", mv]
     out = subprocess.run(args, capture_output=True, text=True, cwd=ROOT)
@@ -191,16 +219,31 @@ def test_short_runs_of_new_grasps_track(tmp_path, grasp, joints, moves):
 
 def test_unknown_move_name_lists_the_valid_names(tmp_path):
     out = subprocess.run(
-        [sys.executable, "-m", "rolldrake", "track", "--grasp", str(GRASPS / "disc3.yaml"), "--move", "disc.q=0.1", "--out", str(tmp_path)],
-        capture_output=True, text=True, cwd=ROOT,
-    )  # fmt: skip
+        [sys.executable, "-m", "rolldrake", "track", "--grasp", str(GRASPS / "disc3.yaml")]
+        + ["--move", "disc.q=0.1", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
     assert out.returncode == 2
-    assert out.stderr.strip().splitlines() == ["error: --move disc.q=0.1: unknown zeta component 'disc.q' (valid: disc.x, disc.y, disc.phi)"]
-    out = subprocess.run([sys.executable, "-m", "rolldrake", "track", "--move", "right.y", "--out", str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
-    assert out.returncode == 2 and out.stderr.strip().splitlines() == ["error: --move: expected NAME=DELTA with a finite number, got 'right.y'"]
+    assert out.stderr.strip().splitlines() == [
+        "error: --move disc.q=0.1: unknown zeta component 'disc.q' (valid: disc.x, disc.y, disc.phi)"
+    ]
+    out = subprocess.run(
+        [sys.executable, "-m", "rolldrake", "track", "--move", "right.y", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert out.returncode == 2 and out.stderr.strip().splitlines() == [
+        "error: --move: expected NAME=DELTA with a finite number, got 'right.y'"
+    ]
 
 
-@pytest.mark.parametrize("grasp,condition,failure", [("fig3a", "Condition 3 fails", "contact lost at t = 0.02"), ("fig3b", "Condition 1 fails", "")])
+@pytest.mark.parametrize(
+    "grasp,condition,failure",
+    [("fig3a", "Condition 3 fails", "contact lost at t = 0.02"), ("fig3b", "Condition 1 fails", "")],
+)
 def test_failing_grasps_refused_then_forced(tmp_path, grasp, condition, failure):
     """Refused with the condition named (exit 2); with --force the run goes
     ahead and ends by saying how it failed (exit 1), logs kept. Without
@@ -209,7 +252,18 @@ def test_failing_grasps_refused_then_forced(tmp_path, grasp, condition, failure)
     the pads (Ker L: the fingers do not hold them vertically)."""
     p = tmp_path / "s.yaml"
     p.write_text(f"grasp: {GRASPS / (grasp + '.yaml')}\n" + ("gravity: [0, 0, 0]\n" if grasp == "fig3a" else ""))
-    base = [sys.executable, "-m", "rolldrake", "track", "--scenario", str(p), "--duration", "0.5", "--out", str(tmp_path / "o")]
+    base = [
+        sys.executable,
+        "-m",
+        "rolldrake",
+        "track",
+        "--scenario",
+        str(p),
+        "--duration",
+        "0.5",
+        "--out",
+        str(tmp_path / "o"),
+    ]
     out = subprocess.run(base, capture_output=True, text=True, cwd=ROOT)
     lines = [ln for ln in out.stderr.strip().splitlines() if not ln.startswith("INFO:drake")]
     assert out.returncode == 2 and len(lines) == 1 and condition in lines[0] and "--force" in lines[0]
@@ -223,7 +277,12 @@ def test_generated_hand_starts_from_an_initial_error(tmp_path):
     """The Fig. 6 initial error on a generated hand: the pads are placed by
     inverse kinematics away from the nominal posture (a 90 deg elbow made
     this singular: its first link lies along the pad normal)."""
-    sc = Scenario(grasp=str(GRASPS / "fig3c.yaml"), initial_error=load_scenario().initial_error, moves=load_scenario().moves, duration=0.3)
+    sc = Scenario(
+        grasp=str(GRASPS / "fig3c.yaml"),
+        initial_error=load_scenario().initial_error,
+        moves=load_scenario().moves,
+        duration=0.3,
+    )
     ts = make_tracking_diagram(sc, None)
     r = simulate_tracking(ts, sc, progress=False)
     assert r.failure is None
@@ -240,11 +299,25 @@ def test_finger_named_like_an_object(tmp_path):
 
 
 def test_joints_flag_means_a_generated_hand(tmp_path):
-    out = subprocess.run([sys.executable, "-m", "rolldrake", "track", "--joints", "3", "--hand", "x.sdf"], capture_output=True, text=True, cwd=ROOT)
-    assert out.returncode == 2 and out.stderr.strip().splitlines() == ["error: --joints: sets the fingers of a generated hand; --hand names a hand file"]
-    out = subprocess.run([sys.executable, "-m", "rolldrake", "track", "--joints", "3", "--duration", "0.05", "--out", str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
+    out = subprocess.run(
+        [sys.executable, "-m", "rolldrake", "track", "--joints", "3", "--hand", "x.sdf"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert out.returncode == 2 and out.stderr.strip().splitlines() == [
+        "error: --joints: sets the fingers of a generated hand; --hand names a hand file"
+    ]
+    out = subprocess.run(
+        [sys.executable, "-m", "rolldrake", "track", "--joints", "3", "--duration", "0.05", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
     assert out.returncode == 0, out.stderr
-    assert __import__("json").loads((tmp_path / "summary.json").read_text())["hand"] == "generated (3 joints per finger)"
+    assert (
+        __import__("json").loads((tmp_path / "summary.json").read_text())["hand"] == "generated (3 joints per finger)"
+    )
 
 
 def test_small_light_discs_track_with_the_plain_default_sampling():
@@ -252,9 +325,9 @@ def test_small_light_discs_track_with_the_plain_default_sampling():
     plain default evaluates eq. 25 at every plant step and the run tracks;
     sampled at 250 Hz the left disc's rotation grows until it diverges (at
     1.0 s with the default squeeze)
-    (docs/assumptions.md, "No sampling by default for other grasps")."""
+    (docs/decisions/sampling.md)."""
     sc = Scenario(grasp=str(GRASPS / "sec9.yaml"), moves=[Move("right.y", 0.001, 0.0, 1.0)], duration=0.2)
-    assert sc.control_period == 0.0
+    assert sc.control_period == 0.0  # exact: a default value, not computed
     r = simulate_tracking(make_tracking_diagram(sc, None), sc, progress=False)
     assert r.failure is None
     assert max(abs(e) for n, e in r.summary["final_error"].items() if not n.endswith("phi")) < 1e-4
@@ -268,7 +341,7 @@ def test_the_default_squeeze_scales_with_the_objects():
     """Scenario()'s squeeze is MIN_NORMAL_PER_KG times the heaviest object's
     mass: 4 N for Fig. 3(c)'s 1 kg discs, 0.04 N for Section IX's 10 g ones,
     which then follow a 1 mm move and hold it; with Fig. 3(c)'s 4 N they
-    diverge after about 3 s (docs/assumptions.md)."""
+    diverge after about 3 s (docs/decisions/sampling.md)."""
     from rolldrake.simulation.scenario import MIN_NORMAL_PER_KG
 
     assert Scenario().internal_force.min_normal_for(load_grasp(GRASPS / "fig3c.yaml")) == 4.0 == MIN_NORMAL_PER_KG

@@ -28,28 +28,58 @@ def test_wheel_in_a_fresh_venv_runs_analyze_and_track(tmp_path):
     import shutil
 
     src = tmp_path / "src"  # a copy, so that the build's own files stay out of the source tree
-    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(".git", ".venv", "out", "build", "dist", "*.egg-info", "__pycache__"))
+    shutil.copytree(
+        ROOT, src, ignore=shutil.ignore_patterns(".git", ".venv", "out", "build", "dist", "*.egg-info", "__pycache__")
+    )
     wheels = tmp_path / "wheels"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(wheels), str(src)], check=True, capture_output=True)
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(wheels), str(src)],
+        check=True,
+        capture_output=True,
+    )
     (wheel,) = wheels.glob("rolldrake-*.whl")
     env_dir = tmp_path / "venv"
     venv.EnvBuilder(with_pip=False).create(env_dir)
     py = env_dir / "bin" / "python"
-    subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install", "-q", "--no-deps", str(wheel)], check=True, capture_output=True)
-    site = Path(subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], capture_output=True, text=True, check=True).stdout.strip())
+    subprocess.run(
+        [sys.executable, "-m", "pip", "--python", str(py), "install", "-q", "--no-deps", str(wheel)],
+        check=True,
+        capture_output=True,
+    )
+    site = Path(
+        subprocess.run(
+            [str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    )
     (site / "deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")  # drake, numpy, ... of this environment
     work = tmp_path / "elsewhere"
     work.mkdir()
-    where = subprocess.run([str(py), "-c", "import rolldrake, rolldrake.paths as p; print(rolldrake.__file__); print(p.MODELS)"], capture_output=True, text=True, cwd=work, check=True)
+    where = subprocess.run(
+        [str(py), "-c", "import rolldrake, rolldrake.inputs.paths as p; print(rolldrake.__file__); print(p.MODELS)"],
+        capture_output=True,
+        text=True,
+        cwd=work,
+        check=True,
+    )
     module, models = where.stdout.split()
     assert module.startswith(str(env_dir)) and models.startswith(str(env_dir)), where.stdout
     assert (Path(models) / "scenarios" / "fig6.yaml").is_file() and (Path(models) / "package.xml").is_file()
     exe = env_dir / "bin" / "rolldrake"
-    out = subprocess.run([str(exe), "analyze", "--json", str(Path(models) / "grasps" / "fig3c.yaml")], capture_output=True, text=True, cwd=work)
+    out = subprocess.run(
+        [str(exe), "analyze", "--json", str(Path(models) / "grasps" / "fig3c.yaml")],
+        capture_output=True,
+        text=True,
+        cwd=work,
+    )
     assert out.returncode == 0, out.stderr
     row = json.loads(out.stdout)
     assert row["I_M"] == 4 and row["condition_3"] is True
-    out = subprocess.run([str(exe), "track", "--duration", "0.1", "--out", "o"], capture_output=True, text=True, cwd=work)
+    out = subprocess.run(
+        [str(exe), "track", "--duration", "0.1", "--out", "o"], capture_output=True, text=True, cwd=work
+    )
     assert out.returncode == 0, out.stderr
     summary = json.loads((work / "o" / "summary.json").read_text())
     assert summary["failure"] is None and summary["hand"] == "package://rolldrake/hand_fig3c.sdf"
@@ -61,7 +91,8 @@ def test_analysis_never_imports_the_simulation():
     loads neither the simulation package nor numba nor Drake's systems."""
     code = (
         "import sys, rolldrake.analysis, rolldrake.cli.analyze; "
-        "bad = [m for m in sys.modules if m.startswith(('rolldrake.simulation', 'numba', 'pydrake.systems', 'pydrake.multibody'))]; "
+        "bad = [m for m in sys.modules if m.startswith(('rolldrake.simulation', 'numba', 'pydrake.systems', "
+        "'pydrake.multibody'))]; "
         "print(bad)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True)

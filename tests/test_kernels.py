@@ -5,17 +5,15 @@ three-joint hands, and a chain of three discs."""
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
-
 from conftest import GRASPS
-from rolldrake.simulation.generated_hand import GeneratedHand
-from rolldrake.simulation.kernels import internal_world
-from rolldrake.simulation.reference import Reference
+
+from rolldrake.simulation.numerics.kernels import internal_world
+from rolldrake.simulation.numerics.reference import Reference
+from rolldrake.simulation.plant.generated_hand import GeneratedHand
+from rolldrake.simulation.runs.tracking import initial_plant_state, make_tracking_diagram
 from rolldrake.simulation.scenario import Scenario, load_scenario
-from rolldrake.simulation.tracking import initial_plant_state, make_tracking_diagram
 
 HANDS = {
     "fig3c-sdf": lambda: load_scenario(),
@@ -48,7 +46,23 @@ def test_geometry_matches_reference(rig):
     _, ts, ref, x0 = rig
     for x, _ in states(ts, x0):
         g, r = ts.estimator.geometry(x), ref.geometry(x)
-        for field in ("p_B", "pdot_B", "theta_dot", "u", "contact_W", "o", "pad_origin", "pad_dir", "pad_s", "n_O", "D_LB", "D_O", "B", "zeta", "zeta_dot"):
+        for field in (
+            "p_B",
+            "pdot_B",
+            "theta_dot",
+            "u",
+            "contact_W",
+            "o",
+            "pad_origin",
+            "pad_dir",
+            "pad_s",
+            "n_O",
+            "D_LB",
+            "D_O",
+            "B",
+            "zeta",
+            "zeta_dot",
+        ):
             assert np.allclose(getattr(g, field), getattr(r, field), atol=1e-10), field
 
 
@@ -62,12 +76,14 @@ def test_eq26_matches_reference(rig):
         I_M = len(ts.zeta)
         desired = np.r_[g.zeta + rng.normal(scale=1e-3, size=I_M), rng.normal(scale=1e-2, size=2 * I_M)]
         Jc, JbarT, W, F, _ = c.terms(x, g, desired)
-        t = ref.eq26(x, desired, c._kp, c._kv)
+        t = ref.eq26(x, desired, c._gains.kp, c._gains.kv)
         start = ts.hand.start
         for j in range(len(ts.hand.fingers)):
             cols = slice(start[j], start[j + 1])
             assert np.allclose(Jc[:, cols], t["J_F"][2 * j : 2 * j + 2, cols], atol=1e-12)
-            assert np.allclose(JbarT[:, cols], t["JbarT"][2 * j : 2 * j + 2, cols], rtol=1e-8, atol=1e-8 * np.abs(t["JbarT"]).max())
+            assert np.allclose(
+                JbarT[:, cols], t["JbarT"][2 * j : 2 * j + 2, cols], rtol=1e-8, atol=1e-8 * np.abs(t["JbarT"]).max()
+            )
         assert np.allclose(W, t["W"], atol=1e-12)
         assert np.allclose(F, t["F"], rtol=1e-6, atol=1e-6 * np.abs(t["F"]).max())
 
@@ -84,7 +100,7 @@ def test_eq25_torque_matches_reference(rig):
         local = rng.normal(scale=3.0, size=2 * len(ts.hand.fingers))
         theta_0 = x[ts.hand.finger_q] + rng.normal(scale=0.05, size=ts.hand.finger_q.size)
         tau = c._torque(x, g, desired, local, theta_0)
-        want = ref.tau(x, desired, c._kp, c._kv, internal_world(local, g.u), theta_0, c._kp_self, c._kv_self)
+        want = ref.tau(x, desired, c._gains, internal_world(local, g.u), theta_0)
         assert np.allclose(tau, want, rtol=1e-6, atol=1e-6 * np.abs(want).max())
 
 
@@ -97,17 +113,17 @@ def test_internal_force_qp_matches_reference(rig):
     x = x0.copy()
     g = ts.estimator.geometry(x)
     desired = np.r_[g.zeta, np.zeros(2 * len(ts.zeta))]
-    f = sc.internal_force
-    assert f.tangential_weight > 0
+    f, squeeze = sc.internal_force, c._squeeze
+    assert f.tangential_weight > 0 and squeeze.tangential_weight == f.tangential_weight
     got = {}
     for w in (f.tangential_weight, 0.0):
-        c._force = dataclasses.replace(f, tangential_weight=w)
+        c._squeeze = squeeze._replace(tangential_weight=w)
         local = c.internal_force_qp(x, g, desired)
-        want = ref.internal_force(x, desired, c._kp, c._kv, c._min_normal, f.friction_margin, w)
+        want = ref.internal_force(x, desired, c._gains.kp, c._gains.kv, squeeze.min_normal, f.friction_margin, w)
         assert local is not None and want is not None
         assert np.allclose(internal_world(local, g.u), want, rtol=1e-4, atol=1e-4 * np.abs(want).max())
         got[w] = want
-    c._force = f
+    c._squeeze = squeeze
     assert np.abs(got[0.0] - got[f.tangential_weight]).max() > 0.1  # the two objectives differ (N)
 
 
@@ -118,7 +134,48 @@ def test_eq26_kernel_is_the_paper_form_for_two_joint_fingers():
     x = initial_plant_state(ts, sc)
     x[ts.plant.num_positions() :] = np.random.default_rng(5).normal(scale=0.3, size=ts.plant.num_velocities())
     ref = Reference(ts.plant, ts.hand, ts.grasp, ts.zeta)
-    t = ref.eq26(x, np.zeros(12), 0 * ts.controller._kp, 0 * ts.controller._kv)
+    t = ref.eq26(x, np.zeros(12), 0 * ts.controller._gains.kp, 0 * ts.controller._gains.kv)
     Ji = np.linalg.inv(t["J_F"])
     assert np.allclose(t["Lambda"], Ji.T @ t["M_F"] @ Ji, rtol=1e-9)
     assert np.allclose(t["JbarT"], Ji.T, atol=1e-9)
+
+
+def test_kernels_take_named_data():
+    """No compiled function takes more than eight arguments: the kernels pass
+    named tuples of arrays (numerics/data.py), not long positional lists."""
+    import inspect
+
+    from rolldrake.simulation.numerics import contact_map, kernels, planar_dynamics, qp, smallmat
+    from rolldrake.simulation.systems import velocity_servo
+
+    seen = 0
+    for mod in (kernels, qp, smallmat, contact_map, planar_dynamics, velocity_servo):
+        for name, f in vars(mod).items():
+            if hasattr(f, "py_func") and f.__module__ == mod.__name__:
+                seen += 1
+                assert len(inspect.signature(f.py_func).parameters) <= 8, f"{mod.__name__}.{name}"
+    assert seen >= 15
+
+
+def test_kernels_take_named_tuples_and_plain_tuples_alike(rig):
+    """numba compiles the kernels (nopython) for the NamedTuples of data.py
+    and for plain tuples of their fields (what the systems pass: faster to
+    type); both give the same numbers, and the results come back named."""
+    from numba.core import types
+
+    from rolldrake.simulation.numerics.data import Eq26Terms, GraspGeometry
+    from rolldrake.simulation.numerics.kernels import eq26, grasp_geometry
+
+    _, ts, _, x = rig
+    c, est = ts.controller, ts.estimator
+    named = GraspGeometry._make(grasp_geometry(x, est.consts, est._zeta_idx))
+    plain = est.geometry(x)
+    assert type(plain) is GraspGeometry
+    assert all(np.array_equal(a, b) for a, b in zip(named, plain))
+    desired = np.r_[named.zeta + 1e-3, np.zeros(2 * len(ts.zeta))]
+    dyn = c._dynamics.stacked(x)
+    t_named = eq26(dyn, c._consts, named, desired, c._gains)
+    t_plain = eq26(dyn, c._consts_t, tuple(plain), desired, c._gains_t)
+    assert type(t_named) is type(t_plain) is Eq26Terms
+    assert all(np.array_equal(a, b) for a, b in zip(t_named, t_plain))
+    assert any(isinstance(a, types.BaseNamedTuple) for sig in eq26.signatures for a in sig)

@@ -8,13 +8,12 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import GRASPS, ROOT
 
 from rolldrake.analysis import load_grasp
 from rolldrake.analysis.constraints import constraint_matrices
-from rolldrake.analysis.grasp import grasp_from_dict
+from rolldrake.analysis.grasp import GraspError, grasp_from_dict
 from rolldrake.analysis.lift import eq6_object_velocities, fig3a_kind, horizontal_push, symmetric_fig3a
-
-from conftest import GRASPS, ROOT
 
 
 @pytest.mark.parametrize("alpha", [190.0, 200.0, 225.0, 250.0, 265.0, 170.0, 150.0, 120.0, 95.0])
@@ -38,13 +37,21 @@ def test_eq6_satisfies_the_rolling_constraints_for_an_unequal_grasp():
     moves each finger contact point of the objects with the finger
     (D_LB p_B-dot = p_LF-dot) and keeps the objects rolling on each other
     (D_O p_B-dot = 0)."""
-    g = grasp_from_dict({
-        "dimension": 2, "friction": 0.5,
-        "objects": [{"name": "a", "radius": 0.08, "mass": 1.0, "position": [0.0, 0.0]},
-                    {"name": "b", "radius": 0.05, "mass": 0.5, "position": [0.13 * np.cos(0.3), 0.13 * np.sin(0.3)]}],
-        "finger_contacts": [{"finger": "f1", "object": "a", "angle_deg": 200}, {"finger": "f2", "object": "b", "angle_deg": -60}],
-        "object_contacts": [["a", "b"]],
-    })  # fmt: skip
+    g = grasp_from_dict(
+        {
+            "dimension": 2,
+            "friction": 0.5,
+            "objects": [
+                {"name": "a", "radius": 0.08, "mass": 1.0, "position": [0.0, 0.0]},
+                {"name": "b", "radius": 0.05, "mass": 0.5, "position": [0.13 * np.cos(0.3), 0.13 * np.sin(0.3)]},
+            ],
+            "finger_contacts": [
+                {"finger": "f1", "object": "a", "angle_deg": 200},
+                {"finger": "f2", "object": "b", "angle_deg": -60},
+            ],
+            "object_contacts": [["a", "b"]],
+        }
+    )
     assert fig3a_kind(g) is None
     cm = constraint_matrices(g)
     pdot = np.random.default_rng(3).normal(size=4)
@@ -58,23 +65,38 @@ def test_fig3a_kind_recognised():
     assert fig3a_kind(load_grasp(GRASPS / "lift.yaml")) is None
     assert "2 fingers" in fig3a_kind(load_grasp(GRASPS / "fig3c.yaml"))
     assert "Condition 1" in fig3a_kind(load_grasp(GRASPS / "fig3b.yaml"))
-    with pytest.raises(ValueError, match="Fig. 3\\(a\\) kind"):
+    with pytest.raises(GraspError, match="Fig. 3\\(a\\) kind"):  # bad input, not a plain ValueError
         horizontal_push(load_grasp(GRASPS / "chain3.yaml"))
 
 
 def test_analyze_reports_the_push_only_for_fig3a_kind():
-    out = subprocess.run([sys.executable, "-m", "rolldrake", "analyze", "--json", str(GRASPS / "fig3a.yaml"), str(GRASPS / "fig3c.yaml")],
-                         capture_output=True, text=True, cwd=ROOT, check=True)  # fmt: skip
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "rolldrake",
+            "analyze",
+            "--json",
+            str(GRASPS / "fig3a.yaml"),
+            str(GRASPS / "fig3c.yaml"),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        check=True,
+    )
     a, c = (json.loads(line) for line in out.stdout.splitlines())
     assert c["section_x"] is None
     x = a["section_x"]
     assert x["rule_lifts"] and x["eq6_lifts"]
-    assert x["object_velocity"]["left"]["y"] == pytest.approx(1.0) and x["object_velocity"]["right"]["phi"] == pytest.approx(-10 * np.sqrt(2))
+    assert x["object_velocity"]["left"]["y"] == pytest.approx(1.0) and x["object_velocity"]["right"][
+        "phi"
+    ] == pytest.approx(-10 * np.sqrt(2))
 
 
 @pytest.fixture(scope="module")
 def point_lift():
-    from rolldrake.simulation.lift import load_lift_scenario, make_lift_diagram, simulate_lift
+    from rolldrake.simulation.runs.lift import load_lift_scenario, make_lift_diagram, simulate_lift
 
     sc = load_lift_scenario()
     sc.duration = 1.0
@@ -111,7 +133,7 @@ def test_eq6_against_the_simulated_initial_velocities(point_lift):
 
 
 def test_contact_above_the_line_does_not_lift():
-    from rolldrake.simulation.lift import load_lift_scenario, make_lift_diagram, simulate_lift
+    from rolldrake.simulation.runs.lift import load_lift_scenario, make_lift_diagram, simulate_lift
 
     sc = load_lift_scenario()
     sc.duration = 0.3
@@ -120,7 +142,7 @@ def test_contact_above_the_line_does_not_lift():
 
 
 def test_default_lift_hydroelastic():
-    from rolldrake.simulation.lift import load_lift_scenario, make_lift_diagram, simulate_lift
+    from rolldrake.simulation.runs.lift import load_lift_scenario, make_lift_diagram, simulate_lift
 
     sc = load_lift_scenario()
     sc.plant.contact_model = "hydroelastic_with_fallback"
@@ -131,19 +153,41 @@ def test_default_lift_hydroelastic():
 
 
 def test_agreement_counts_by_hand():
-    from rolldrake.simulation.lift_sweep import agreement
+    from rolldrake.grids.lift_sweep import agreement
 
-    base = {"alpha_deg": 200.0, "friction": 0.8, "push_force": 5.0, "off_table": True, "at_rest": True, "failure": "", "rise_left": 1.2, "rise_right": 1.2}
+    base = {
+        "alpha_deg": 200.0,
+        "friction": 0.8,
+        "push_force": 5.0,
+        "off_table": True,
+        "at_rest": True,
+        "failure": "",
+        "rise_left": 1.2,
+        "rise_right": 1.2,
+    }
     rows = [
         base | {"condition": True, "lifted": True},
-        base | {"condition": True, "lifted": False, "off_table": False, "rise_left": 0.0, "rise_right": 0.0, "friction": 0.2},
+        base
+        | {
+            "condition": True,
+            "lifted": False,
+            "off_table": False,
+            "rise_left": 0.0,
+            "rise_right": 0.0,
+            "friction": 0.2,
+        },
         base | {"condition": False, "lifted": False},
         base | {"condition": False, "lifted": True},
         base | {"condition": True, "lifted": None, "failure": "infeasible start: ..."},
     ]
     a = agreement(rows)
     assert (a["cells"], a["cells_run"], a["infeasible_starts"]) == (5, 4, 1)
-    assert (a["rule_lift_and_lifted"], a["rule_lift_not_lifted"], a["rule_no_lift_not_lifted"], a["rule_no_lift_but_lifted"]) == (1, 1, 1, 1)
+    assert (
+        a["rule_lift_and_lifted"],
+        a["rule_lift_not_lifted"],
+        a["rule_no_lift_not_lifted"],
+        a["rule_no_lift_but_lifted"],
+    ) == (1, 1, 1, 1)
     assert a["agreement"] == 0.5
     assert a["failures_of_the_rule"]["predicted_lift_but_not_lifted"]["why"] == {"did not leave the table": 1}
     assert a["failures_of_the_rule"]["predicted_lift_but_not_lifted"]["by_friction"] == {"0.2": 1}
@@ -155,7 +199,7 @@ def test_sweep_cells_through_a_dask_scheduler():
     gives in this process (the cells are deterministic)."""
     from dask.distributed import LocalCluster
 
-    from rolldrake.simulation.lift_sweep import build_grid, lift_cell, run_cells
+    from rolldrake.grids.lift_sweep import build_grid, lift_cell, run_cells
 
     cells = build_grid(angles=(160.0, 225.0), frictions=(0.8,), push_forces=(5.0,), duration=0.2)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
@@ -178,8 +222,10 @@ def run(capfd, *args):
 @pytest.mark.parametrize(
     "args,message",
     [
-        (["--duration", "-1"], "--duration: must be positive"),
+        (["--duration", "-1"], "--duration: must be > 0 and <= 100000 s, got -1"),
+        (["--duration", "1e9"], "--duration: must be > 0 and <= 100000 s, got 1e+09"),
         (["--sweep", "--angles", "a,b"], "--angles: expected comma-separated numbers"),
+        (["--sweep", "--angles", "150,,230"], "--angles: expected comma-separated numbers"),
         (["--sweep", "--angles", "45"], "--angles: 45 deg is not on the outer side"),
         (["--sweep", "--frictions", "0"], "--frictions: expected positive finite numbers"),
         (["--scheduler", "tcp://x:1"], "go with --sweep"),
@@ -199,7 +245,10 @@ def test_bad_arguments_one_line(args, message, tmp_path, capfd):
         ("finger: {torques: [0.1, 0.2]}\n", "finger.torques: needs 3 torques"),
         ("finger: {contact_offset: 0.2}\n", "finger.contact_offset: must lie on the distal link"),
         ("grasp: package://rolldrake/grasps/fig3c.yaml\n", "the lift needs a grasp of the Fig. 3(a) kind"),
-        ("finger: {contact_offset: 0.03}\n", "finger: start at alpha = 225 deg: finger f1: link 3 reaches into the table"),
+        (
+            "finger: {contact_offset: 0.03}\n",
+            "finger: start at alpha = 225 deg: finger f1: link 3 reaches into the table",
+        ),
     ],
 )
 def test_bad_scenario_one_line(text, message, tmp_path, capfd):
@@ -208,6 +257,28 @@ def test_bad_scenario_one_line(text, message, tmp_path, capfd):
     status, lines = run(capfd, "lift", "--scenario", str(bad), "--duration", "0.01", "--out", str(tmp_path / "o"))
     assert status == 2
     assert len(lines) == 1 and message in lines[0] and str(bad) in lines[0], lines
+
+
+@pytest.mark.parametrize(
+    "text,field,problem",
+    [
+        ("duration: abc\n", "duration", "expected a number, got 'abc'"),
+        ("finger: {torques: [0.4, x, 0.2]}\n", "finger.torques[1]", "expected a number, got 'x'"),
+        ("table: {friction: -1}\n", "table.friction", "must be > 0 and <= 10, got -1"),
+        ("lift_threshold: true\n", "lift_threshold", "expected a number, got True"),
+        ("rest_speed: [1]\n", "rest_speed", "expected a number"),
+        ("fingers: {}\n", "fingers", "unknown field"),
+    ],
+)
+def test_type_error_in_a_lift_scenario_one_line_naming_file_and_field(text, field, problem, tmp_path, capfd):
+    """A lift scenario is read by the scenarios' loader (types, RANGES): as
+    for `track`, one line 'error: FILE: FIELD: problem', exit 2, nothing built."""
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text)
+    status, lines = run(capfd, "lift", "--scenario", str(bad), "--out", str(tmp_path / "o"))
+    assert status == 2
+    assert len(lines) == 1 and lines[0].startswith(f"error: {bad}: {field}: ") and problem in lines[0], lines
+    assert not (tmp_path / "o").exists()
 
 
 def test_lift_diagram_has_no_feedback():
@@ -229,7 +300,35 @@ def test_lift_diagram_has_no_feedback():
 
 
 def test_unreachable_scheduler_one_line(tmp_path, capfd):
-    status, lines = run(capfd, "lift", "--sweep", "--scheduler", "tcp://127.0.0.1:9", "--angles", "225", "--frictions", "0.8", "--forces", "5",
-                        "--out", str(tmp_path))  # fmt: skip
+    status, lines = run(
+        capfd,
+        "lift",
+        "--sweep",
+        "--scheduler",
+        "tcp://127.0.0.1:9",
+        "--angles",
+        "225",
+        "--frictions",
+        "0.8",
+        "--forces",
+        "5",
+        "--out",
+        str(tmp_path),
+    )
     assert status == 2
     assert len(lines) == 1 and "--scheduler tcp://127.0.0.1:9: cannot connect" in lines[0], lines
+
+
+def test_an_interrupted_sweep_counts_and_draws_the_cells_it_did_not_run(tmp_path):
+    """After Ctrl-C the cells not run (rows with failure 'interrupted', as lift_sweep.run_cells makes them)
+    are neither infeasible starts nor runs, and the plot still draws them (it once failed on them)."""
+    from rolldrake.grids.lift_sweep import agreement, build_grid, contact_height, plot_sweep
+
+    cells = build_grid([135.0, 225.0], [0.5], [1.0], "point", 0.1, None)
+    ran = cells[0] | {"contact_height": contact_height(135.0), "condition": False, "lifted": False}
+    ran |= {"rise_left": 0.0, "rise_right": 0.0, "off_table": False, "at_rest": True}
+    rows = [ran, cells[1] | {"contact_height": contact_height(225.0), "failure": "interrupted"}]
+    a = agreement(rows)
+    assert (a["cells"], a["cells_run"], a["infeasible_starts"], a["cells_not_run"]) == (2, 1, 0, 1)
+    plot_sweep(rows, tmp_path / "sweep.png")
+    assert (tmp_path / "sweep.png").stat().st_size > 1000

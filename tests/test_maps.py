@@ -5,11 +5,12 @@ import copy
 import numpy as np
 import pytest
 import yaml
-
 from conftest import GRASPS, ROOT, random_grasp_dict
+
 from rolldrake.analysis.batch import analyze_batch, batch_from_grasps, batch_rows, reference_row
 from rolldrake.analysis.grasp import GraspError, grasp_from_dict
-from rolldrake.maps import SpecError, analyze_cells, load_map_spec, map_spec_from_dict
+from rolldrake.grids.maps import analyze_cells, load_map_spec, map_spec_from_dict
+from rolldrake.grids.spec import SpecError
 
 COLUMNS = ("I_M", "I_I", "I_IO", "condition_1", "condition_2", "condition_3", "margin", "error")
 
@@ -18,7 +19,7 @@ COLUMNS = ("I_M", "I_I", "I_IO", "condition_1", "condition_2", "condition_3", "m
 #: with 3 rounds of 15 grid points, so its kappa* is only accurate to 16**-3 = 1/4096, and
 #: from above (it reports the bracket's feasible end or its witness' ratio, never less than
 #: the least feasible kappa); the batch bisects the same feasibility rule to 2**-14 from
-#: above (batch._FRAC_STEPS). Hence batch - analyze lies in [-2**-14, 1/4096] (plus
+#: above (simplex.FRAC_STEPS). Hence batch - analyze lies in [-2**-14, 1/4096] (plus
 #: round-off), not symmetrically.
 MARGIN_BELOW, MARGIN_ABOVE = 2.0**-14 + 2e-6, 16.0**-3 + 2e-6
 
@@ -79,8 +80,12 @@ def test_random_shapes_agree(rng):
 
 def test_table_1_through_the_batch():
     """The four Table I rows (hand-checked against the paper) from the batch."""
-    want = {"a": (4, 0, 0, True, True, False), "b": (4, 1, 0, False, True, False),
-            "c": (4, 4, 0, True, True, True), "d": (3, 6, 1, True, False, None)}  # fmt: skip
+    want = {
+        "a": (4, 0, 0, True, True, False),
+        "b": (4, 1, 0, False, True, False),
+        "c": (4, 4, 0, True, True, True),
+        "d": (3, 6, 1, True, False, None),
+    }
     for c, w in want.items():
         g = grasp_from_dict(yaml.safe_load((GRASPS / f"fig3{c}.yaml").read_text()), c)
         row = batch_rows(analyze_batch(batch_from_grasps([g])))[0]
@@ -109,16 +114,28 @@ def test_cells_with_invalid_grasps_and_every_fast_path(rng):
     cells moving positions and radii (some overlap or stop touching), masses,
     frictions and angles."""
     base = yaml.safe_load((GRASPS / "fig3c.yaml").read_text())
-    paths = ["objects[1].position[0]", "objects[0].radius", "objects[1].mass", "object_friction",
-             "finger_contacts[2].friction", "finger_contacts[0].angle_deg"]  # fmt: skip
+    paths = [
+        "objects[1].position[0]",
+        "objects[0].radius",
+        "objects[1].mass",
+        "object_friction",
+        "finger_contacts[2].friction",
+        "finger_contacts[0].angle_deg",
+    ]
     k = 60
-    values = np.column_stack([
-        rng.choice([0.1, 0.1, 0.1, 0.09, 0.12, 0.1001], k), rng.choice([0.1, 0.1, 0.1, 0.08], k),
-        rng.uniform(0.2, 3, k), rng.uniform(0.05, 1.0, k), rng.uniform(0.05, 0.9, k), rng.uniform(150, 300, k),
-    ])  # fmt: skip
+    values = np.column_stack(
+        [
+            rng.choice([0.1, 0.1, 0.1, 0.09, 0.12, 0.1001], k),
+            rng.choice([0.1, 0.1, 0.1, 0.08], k),
+            rng.uniform(0.2, 3, k),
+            rng.uniform(0.05, 1.0, k),
+            rng.uniform(0.05, 0.9, k),
+            rng.uniform(150, 300, k),
+        ]
+    )
     rows = analyze_cells(base, paths, values, "fig3c.yaml")
     errors = 0
-    from rolldrake.maps import cell_dict, parse_path
+    from rolldrake.grids.spec import cell_dict, parse_path
 
     for c in range(k):
         d = cell_dict(base, [parse_path(p) for p in paths], values[c])
@@ -138,15 +155,33 @@ def write_spec(tmp_path, data):
 
 
 BAD = [
-    ("unknown path", {"finger_contacts[9].angle_deg": {"from": 0, "to": 1, "steps": 2}}, "vary.finger_contacts[9].angle_deg: unknown path"),
+    (
+        "unknown path",
+        {"finger_contacts[9].angle_deg": {"from": 0, "to": 1, "steps": 2}},
+        "vary.finger_contacts[9].angle_deg: unknown path",
+    ),
     ("not a number", {"objects[0].name": {"from": 0, "to": 1, "steps": 2}}, "vary.objects[0].name: is not a number"),
     ("empty range", {"friction": {"from": 0.1, "to": 1, "steps": 0}}, "vary.friction.steps: empty range"),
     ("empty values", {"friction": {"values": []}}, "vary.friction.values: empty range"),
     ("from equals to", {"friction": {"from": 0.5, "to": 0.5, "steps": 3}}, "vary.friction: empty range"),
-    ("too many", {p: {"values": [0.5]} for p in ("friction", "object_friction", "objects[0].mass", "objects[1].mass")}, "vary: 4 parameters"),
-    ("too many steps", {"friction": {"from": 0.1, "to": 1, "steps": 100_000_000}}, "vary.friction.steps: 100000000 steps, more than the limit"),
-    ("too many cells", {"friction": {"from": 0.1, "to": 1, "steps": 10_000}, "finger_contacts[0].angle_deg": {"from": 180, "to": 270, "steps": 10_000}},
-     "vary: 100000000 cells, more than the limit"),
+    (
+        "too many",
+        {p: {"values": [0.5]} for p in ("friction", "object_friction", "objects[0].mass", "objects[1].mass")},
+        "vary: 4 parameters",
+    ),
+    (
+        "too many steps",
+        {"friction": {"from": 0.1, "to": 1, "steps": 100_000_000}},
+        "vary.friction.steps: 100000000 steps, more than the limit",
+    ),
+    (
+        "too many cells",
+        {
+            "friction": {"from": 0.1, "to": 1, "steps": 10_000},
+            "finger_contacts[0].angle_deg": {"from": 180, "to": 270, "steps": 10_000},
+        },
+        "vary: 100000000 cells, more than the limit",
+    ),
     ("no parameter", {}, "vary: expected a mapping of 1 to 3 paths"),
 ]
 
@@ -169,11 +204,66 @@ def test_shipped_map_specs_load():
 
 
 def test_linked_path_moves_both_fingers():
+    link = [{"path": "finger_contacts[1].angle_deg", "scale": -1, "offset": 180}]
     spec = map_spec_from_dict(
-        {"grasp": str(GRASPS / "fig3a.yaml"),
-         "vary": {"finger_contacts[0].angle_deg": {"values": [200.0, 225.0], "link": [{"path": "finger_contacts[1].angle_deg", "scale": -1, "offset": 180}]}}}
-    )  # fmt: skip
+        {
+            "grasp": str(GRASPS / "fig3a.yaml"),
+            "vary": {"finger_contacts[0].angle_deg": {"values": [200.0, 225.0], "link": link}},
+        }
+    )
     assert spec.set_paths() == ["finger_contacts[0].angle_deg", "finger_contacts[1].angle_deg"]
     assert spec.set_values().tolist() == [[200.0, -20.0], [225.0, -45.0]]
     with pytest.raises(SpecError, match="link"):
-        map_spec_from_dict({"grasp": str(GRASPS / "fig3a.yaml"), "vary": {"friction": {"values": [1.0], "link": [{"path": "nope"}]}}})
+        map_spec_from_dict(
+            {"grasp": str(GRASPS / "fig3a.yaml"), "vary": {"friction": {"values": [1.0], "link": [{"path": "nope"}]}}}
+        )
+
+
+def test_base_files_go_through_the_safe_loader(tmp_path, capsys):
+    """A map's grasp and a sweep's scenario are read like any input file: a
+    FIFO or an alias bomb is refused in one line naming the spec and field."""
+    import os
+
+    from rolldrake.cli import main
+
+    fifo = tmp_path / "fifo.yaml"
+    os.mkfifo(fifo)
+    bomb = tmp_path / "bomb.yaml"
+    bomb.write_text(
+        "".join(
+            f"{c}: &{c} [{', '.join(['*' + p] * 9) if p else '1'}]\n" for p, c in zip([None, *"abcdefg"], "abcdefgh")
+        )
+    )
+    for kind, field, base, problem in (
+        ("map", "grasp", fifo, "(file): is a FIFO, not a regular file"),
+        ("map", "grasp", bomb, "h: the YAML expands to more than"),
+        ("sweep", "scenario", fifo, "(file): is a FIFO, not a regular file"),
+        ("sweep", "scenario", bomb, "h: the YAML expands to more than"),
+    ):
+        spec = write_spec(
+            tmp_path, {field: str(base), "vary": {"friction" if kind == "map" else "kp": {"values": [1.0]}}}
+        )
+        assert main([kind, str(spec), "--out", str(tmp_path / "out")]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and err.startswith(f"error: {spec}: {field}: {base}: {problem}"), err
+
+
+@pytest.mark.parametrize(
+    "grasp,paths,value,message",
+    [
+        ("fig3c.yaml", ["friction"], 100.0, "friction: must be at most 10, got 100"),
+        ("fig3c.yaml", ["finger_contacts[2].friction"], 11.0, "finger_contacts[2].friction: must be at most 10"),
+        ("fig3c.yaml", ["objects[0].mass"], 1.0e30, "objects[0].mass: must be at most 1e+06"),
+        ("fig3c.yaml", ["objects[1].mass"], 1.0e5, "more than 10000 times that of"),  # the mass ratio
+        ("fig3c.yaml", ["objects[0].position[1]"], 2.0e4, "objects[0].position"),
+        ("fig3a.yaml", ["finger_contacts[1].angle_deg"], 880.0, "must be within +-720, got 880"),
+    ],
+)
+def test_the_fast_path_refuses_what_the_limits_table_refuses(grasp, paths, value, message):
+    """A map cell outside the grasp file's limits (inputs.limits, the GRASP_* section) is invalid
+    with the table's words, as `analyze` says of the same file: the batch's own fast path does not
+    let it through (friction 100, a 1e30 kg disc and an 880 deg finger once came out valid)."""
+    base = yaml.safe_load((GRASPS / grasp).read_text())
+    rows = analyze_cells(base, paths, np.array([[value]]), grasp)
+    assert message in rows[0]["error"], rows[0]
+    assert rows[0]["condition_3"] is None

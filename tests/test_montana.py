@@ -49,10 +49,12 @@ def test_ellipsoid_principal_curvatures_and_gauss_curvature():
 def test_curve_curvatures():
     assert mt.Circle(0.1).curvature(0.3) == pytest.approx(10.0)
     assert mt.Circle(0.1).metric(0.3) == pytest.approx(0.1)
-    assert mt.Line((-1.0, 0.0)).curvature(0.2) == 0.0
+    assert abs(mt.Line((-1.0, 0.0)).curvature(0.2)) < 1e-12  # a line's second derivative is zero: only round-off
     np.testing.assert_allclose(mt.Line((-1.0, 0.0)).tangent_normal(0.0)[1], [0.0, 1.0])
     a, b, u = 0.2, 0.1, 0.8
-    assert mt.Ellipse(a, b).curvature(u) == pytest.approx(a * b / (a**2 * np.sin(u) ** 2 + b**2 * np.cos(u) ** 2) ** 1.5)
+    assert mt.Ellipse(a, b).curvature(u) == pytest.approx(
+        a * b / (a**2 * np.sin(u) ** 2 + b**2 * np.cos(u) ** 2) ** 1.5
+    )
     np.testing.assert_allclose(mt.Circle(1.0).tangent_normal(0.5)[1], [np.cos(0.5), np.sin(0.5)])  # outward
 
 
@@ -185,8 +187,14 @@ def test_wrong_sign_breaks_the_contact():
     assert _contact_residual(B, F, y[:9].reshape(3, 3), y[9:12], y[12:14], y[14:16], y[16])[0] > 1e-3
 
 
-@pytest.mark.parametrize("B, F", [(mt.Ellipse(0.2, 0.1), mt.Line((-1.0, 0.0))), (mt.Ellipse(0.2, 0.1), mt.Ellipse(0.1, 0.3)),
-                                  (mt.Circle(0.1), mt.Circle(0.1))])  # fmt: skip
+@pytest.mark.parametrize(
+    "B, F",
+    [
+        (mt.Ellipse(0.2, 0.1), mt.Line((-1.0, 0.0))),
+        (mt.Ellipse(0.2, 0.1), mt.Ellipse(0.1, 0.3)),
+        (mt.Circle(0.1), mt.Circle(0.1)),
+    ],
+)
 def test_planar_integration_stays_in_contact(B, F):
     """Planar: B's pose (x, y, phi) relative to fixed F and the planar eqs. 31-32
     integrated together (rolling with sliding) keep the curves touching."""
@@ -220,8 +228,15 @@ def test_planar_equations_are_the_spatial_ones_in_the_plane():
     """A sphere rolling on a plane in a vertical plane is the disc on a line."""
     r, w, vx = 0.1, 2.0, 0.03
     # sphere point (0, -r, 0) (longitude -90 deg): frame x_B = +x, y_B = +z, z_B = -y
-    du_B, du_F, _ = mt.contact_rates(mt.Sphere(r), mt.Plane(), np.array([-np.pi / 2, 0.0]), np.zeros(2), np.pi,
-                                     np.array([vx, 0.0, 0.0]), np.array([0.0, w, 0.0]))  # fmt: skip
+    du_B, du_F, _ = mt.contact_rates(
+        mt.Sphere(r),
+        mt.Plane(),
+        np.array([-np.pi / 2, 0.0]),
+        np.zeros(2),
+        np.pi,
+        np.array([vx, 0.0, 0.0]),
+        np.array([0.0, w, 0.0]),
+    )
     pB, pF = mt.planar_contact_rates(mt.Circle(r), mt.Line((-1.0, 0.0)), -np.pi / 2, 0.0, vx, w)
     assert du_B[0] == pytest.approx(pB)
     assert du_B[1] == pytest.approx(0.0)

@@ -10,20 +10,20 @@ import dataclasses
 import numpy as np
 import pytest
 import yaml
+from conftest import GRASPS, chain_grasp_dict
 from pydrake.geometry import Box
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, CoulombFriction
 from pydrake.multibody.tree import FixedOffsetFrame, PlanarJoint, RevoluteJoint, RotationalInertia, SpatialInertia
 from pydrake.systems.framework import DiagramBuilder
 
-from conftest import GRASPS, chain_grasp_dict
-from rolldrake.simulation.builders import add_plant_with_hand_and_objects, load_run_grasp
-from rolldrake.simulation.experiment import load_experiment
-from rolldrake.simulation.generated_hand import GeneratedHand
-from rolldrake.simulation.hand import DiscObject, Hand, HandError, describe_finger
-from rolldrake.simulation.planar_dynamics import PlanarDynamics, extract_groups, random_states, relative_error
+from rolldrake.simulation.numerics.planar_dynamics import PlanarDynamics, extract_groups, random_states, relative_error
+from rolldrake.simulation.plant.generated_hand import GeneratedHand
+from rolldrake.simulation.plant.hand import DiscObject, Hand, HandError, describe_finger
+from rolldrake.simulation.runs.builders import add_plant_with_hand_and_objects, load_run_grasp
+from rolldrake.simulation.runs.experiment import load_experiment
 from rolldrake.simulation.scenario import Move, Scenario, load_scenario
-from rolldrake.simulation.velocity_servo import set_servo_gains
+from rolldrake.simulation.systems.velocity_servo import set_servo_gains
 
 RTOL = 1e-10
 
@@ -69,7 +69,9 @@ def test_fig6_sdf_hand():
 
 @pytest.mark.parametrize("joints", [2, 3])
 def test_fig3c_generated_hands(joints):
-    plant, hand = scenario_plant(Scenario(grasp=str(GRASPS / "fig3c.yaml"), generated_hand=GeneratedHand(joints=joints)))
+    plant, hand = scenario_plant(
+        Scenario(grasp=str(GRASPS / "fig3c.yaml"), generated_hand=GeneratedHand(joints=joints))
+    )
     assert {f.s for f in hand.fingers} == {joints}
     assert_agrees(plant, hand)
 
@@ -118,9 +120,13 @@ def offset_plant(rotor=False, extra=False, no_gravity=False):
     base = plant.AddRigidBody("base", f, inertia(0.5, [0, 0, 0]))
     plant.WeldFrames(plant.world_frame(), base.body_frame(), X(0.3, -0.2, 0.7, 0.05))
     parent = base
-    for k, (m, c) in enumerate([(0.03, [0.04, 0.01, 0.002]), (0.02, [0.05, -0.008, 0.0]), (0.015, [0.03, 0.004, -0.01])]):
+    for k, (m, c) in enumerate(
+        [(0.03, [0.04, 0.01, 0.002]), (0.02, [0.05, -0.008, 0.0]), (0.015, [0.03, 0.004, -0.01])]
+    ):
         body = plant.AddRigidBody(f"link{k}", f, inertia(m, c))
-        F = plant.AddFrame(FixedOffsetFrame(f"F{k}", parent.body_frame(), X(0.11 if k else 0.02, 0.01 * k, 0.3 - 0.2 * k, 0.003 * k)))
+        F = plant.AddFrame(
+            FixedOffsetFrame(f"F{k}", parent.body_frame(), X(0.11 if k else 0.02, 0.01 * k, 0.3 - 0.2 * k, 0.003 * k))
+        )
         Mf = plant.AddFrame(FixedOffsetFrame(f"M{k}", body.body_frame(), X(-0.01, 0.005 * k, -0.4 + 0.1 * k)))
         j = plant.AddJoint(RevoluteJoint(f"j{k}", F, Mf, [0, 0, 1]))
         j.set_position_limits([-1.5], [1.2])
@@ -181,7 +187,13 @@ def test_the_check_refuses_a_joint_outside_the_model():
 
 @pytest.mark.parametrize(
     "field, term",
-    [("mass", "CalcMassMatrix"), ("I_c", "CalcMassMatrix"), ("com", "CalcMassMatrix"), ("mass_g", "CalcGravityGeneralizedForces"), ("X_PF", "CalcMassMatrix")],
+    [
+        ("mass", "CalcMassMatrix"),
+        ("I_c", "CalcMassMatrix"),
+        ("com", "CalcMassMatrix"),
+        ("mass_g", "CalcGravityGeneralizedForces"),
+        ("X_PF", "CalcMassMatrix"),
+    ],
 )
 def test_the_check_refuses_a_wrong_model(field, term):
     plant, hand = offset_plant()
@@ -197,23 +209,21 @@ def test_drop_in_for_the_controller_gives_the_same_torque():
     """RollingController computes the same eq. 25 torque at a state of the
     Fig. 6 run with its _dynamics from PlanarDynamics as with the plant's
     three calls (before and after controller.py switches to it)."""
-    from rolldrake.simulation.tracking import make_simulator, make_tracking_diagram
+    from rolldrake.simulation.numerics.planar_dynamics import PlantDynamics
+    from rolldrake.simulation.runs.tracking import make_simulator, make_tracking_diagram
 
     sc = load_scenario()
     ts = make_tracking_diagram(sc, None)
     sim = make_simulator(ts, sc)
     sim.AdvanceTo(0.02)
     c, plant = ts.controller, ts.plant
-    ctx, p_ctx = c.GetMyContextFromRoot(sim.get_context()), plant.CreateDefaultContext()
-
-    def drake_dynamics(x):
-        plant.SetPositionsAndVelocities(p_ctx, x)
-        return plant.CalcMassMatrix(p_ctx), plant.CalcBiasTerm(p_ctx), plant.CalcGravityGeneralizedForces(p_ctx)
-
+    ctx = c.GetMyContextFromRoot(sim.get_context())
     x = c.state_input.Eval(ctx)
-    c._dynamics = drake_dynamics
-    want_dyn, want_tau = drake_dynamics(x), c.tau(ctx).copy()
+    c._dynamics = PlantDynamics(plant)  # the plant's three calls on a scratch Context
+    want_dyn, want_tau = c._dynamics(x), c.tau(ctx).copy()
+    assert np.array_equal(c._dynamics.stacked(x), np.vstack(want_dyn))  # the kernels' dyn = [M; C v; tau_g]
     c._dynamics = PlanarDynamics(plant, ts.hand)
+    assert np.array_equal(c._dynamics.stacked(x), np.vstack(c._dynamics(x)))
     for a, b in zip(c._dynamics(x), want_dyn):
         assert relative_error(a, b, want_dyn[0]) < RTOL
     tau = c.tau(ctx)
@@ -225,7 +235,7 @@ def test_drop_in_for_the_controller_gives_the_same_torque():
 def test_make_dynamics_uses_the_plants_calls_where_the_model_does_not_reach(kind):
     """Rotor inertia or a joint outside the fingers and discs: the controller
     gets the plant's own M, C v, tau_g (the hand still runs), with the reason."""
-    from rolldrake.simulation.planar_dynamics import PlantDynamics, make_dynamics
+    from rolldrake.simulation.numerics.planar_dynamics import PlantDynamics, make_dynamics
 
     plant, hand = offset_plant(**{kind: True})
     dyn = make_dynamics(plant, hand)
@@ -241,8 +251,8 @@ def test_make_dynamics_uses_the_plants_calls_where_the_model_does_not_reach(kind
 
 
 def test_the_controller_refuses_a_squeeze_without_a_period():
-    from rolldrake.simulation.builders import add_plant_with_hand_and_objects, load_run_grasp
-    from rolldrake.simulation.controller import RollingController
+    from rolldrake.simulation.runs.builders import add_plant_with_hand_and_objects, load_run_grasp
+    from rolldrake.simulation.systems.controller import RollingController
 
     sc = load_scenario()
     grasp, _ = load_run_grasp(sc)

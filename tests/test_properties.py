@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
+from conftest import random_grasp
 
 import rolldrake
-from conftest import random_grasp
 from rolldrake.analysis.constraints import constraint_matrices
 from rolldrake.analysis.grasp import Grasp
 from rolldrake.analysis.motion import eq6, motion, selection_matrix
@@ -96,7 +96,19 @@ def test_structured_ranks_agree_with_direct_svds(rng, monkeypatch):
     import rolldrake
     from rolldrake.analysis import report
 
-    keys = ("rank_D_B", "rank_DL_DB", "rank_D_O", "I_M", "I_I", "I_IO", "condition_1", "condition_2", "condition_3", "zeta", "margin")
+    keys = (
+        "rank_D_B",
+        "rank_DL_DB",
+        "rank_D_O",
+        "I_M",
+        "I_I",
+        "I_IO",
+        "condition_1",
+        "condition_2",
+        "condition_3",
+        "zeta",
+        "margin",
+    )
     for dim, m, loops in ((2, 3, 0), (2, 5, 1), (3, 3, 0), (2, 8, 0), (3, 4, 1)):
         g = random_grasp(rng, dim, m, loops=loops)
         direct = rolldrake.analyze(g).to_dict()

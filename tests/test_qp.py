@@ -6,19 +6,17 @@ MathematicalProgram form, reference.squeeze_qp_reference)."""
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 import yaml
+from conftest import GRASPS, chain_grasp_dict
 from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolverOptions
 
-from conftest import GRASPS, chain_grasp_dict
-from rolldrake.simulation.kernels import qp_constraints
-from rolldrake.simulation.qp import INFEASIBLE, ITERATION_LIMIT, NOT_CONVEX, OPTIMAL, solve_qp, solve_qp_dual
-from rolldrake.simulation.reference import squeeze_qp_reference
+from rolldrake.simulation.numerics.kernels import qp_constraints
+from rolldrake.simulation.numerics.qp import INFEASIBLE, ITERATION_LIMIT, NOT_CONVEX, OPTIMAL, solve_qp, solve_qp_dual
+from rolldrake.simulation.numerics.reference import squeeze_qp_reference
+from rolldrake.simulation.runs.tracking import make_simulator, make_tracking_diagram
 from rolldrake.simulation.scenario import Move, Scenario, load_scenario
-from rolldrake.simulation.tracking import make_simulator, make_tracking_diagram
 
 
 def drake_qp(H, g, A, b, solver):
@@ -75,7 +73,7 @@ SIZES = [(1, 1), (1, 6), (2, 3), (3, 15), (5, 5), (6, 40), (12, 60), (20, 120), 
 def test_random_problems_match_clarabel_and_osqp(n, m):
     rng = np.random.default_rng(1000 * n + m)
     active_seen = 0
-    for trial in range(6):
+    for _ in range(6):
         H, g, A, b = random_problem(rng, n, m)
         x, lam, status, _ = solve_qp_dual(H, g, A, b, 0)
         assert status == OPTIMAL
@@ -167,7 +165,8 @@ def test_degenerate_rows():
     # a parallel row that is tighter takes over: the solution moves, and matches Clarabel
     A2, b2 = np.vstack([A, A[act[0]]]), np.r_[b, b[act[0]] + 0.1]
     x, lam, status, _ = solve_qp_dual(H, g, A2, b2, 0)
-    assert status == OPTIMAL and lam[act[0]] == 0.0 and lam[-1] > 0
+    assert status == OPTIMAL and lam[-1] > 0
+    assert lam[act[0]] == 0.0  # exact: a row outside the active set keeps lam = 0.0
     assert_kkt(H, g, A2, b2, x, lam)
     assert np.allclose(x, drake_qp(H, g, A2, b2, ClarabelSolver())[1], atol=1e-6)
     # a zero row with b > 0 can never hold
@@ -223,17 +222,17 @@ def test_controller_squeeze_matches_the_mathematical_program(name, tmp_path):
     root = sim.get_mutable_context()
     c = ts.controller
     c_ctx = c.GetMyContextFromRoot(root)
-    f = sc.internal_force
+    f, squeeze = sc.internal_force, c._squeeze
+    assert squeeze.tangential_weight == f.tangential_weight and squeeze.friction_margin == f.friction_margin
     active = 0
     for t in (0.0, 0.05, 0.1, 0.2):
         sim.AdvanceTo(t)
         x = ts.plant.GetPositionsAndVelocities(ts.plant.GetMyContextFromRoot(root))
         geom, desired = ts.estimator.geometry(x), c.desired_input.Eval(c_ctx)
-        args = c._eq26_args(x, geom, desired)
-        rows, lows, N, _, T, toff = qp_constraints(*args, geom.D_O, geom.u, geom.n_O, c._mu, c._mu_O, c._min_normal, f.friction_margin)
+        rows, lows, N, _, T, toff = squeeze_rows(c, x, geom, desired)
         assert N.shape[1] >= 1
         for w in (f.tangential_weight, 0.0):
-            c._force = dataclasses.replace(f, tangential_weight=w)
+            c._squeeze = squeeze._replace(tangential_weight=w)
             got = c.internal_force_qp(x, geom, desired)
             assert got is not None
             # Clarabel's default tolerances (as the controller used it) stop ~1e-6 short of the
@@ -246,15 +245,21 @@ def test_controller_squeeze_matches_the_mathematical_program(name, tmp_path):
             slack = rows @ k - lows
             assert slack.min() >= -1e-9 * (1 + np.abs(lows).max())
             active += int(np.sum(slack < 1e-7 * (1 + np.abs(lows).max())))
-        c._force = f
+        c._squeeze = squeeze
     assert active >= 4
     assert c.qp_failures(c_ctx) == 0
 
 
 def _world(local, u):
-    from rolldrake.simulation.kernels import internal_world
+    from rolldrake.simulation.numerics.kernels import internal_world
 
     return internal_world(local, u)
+
+
+def squeeze_rows(c, x, geom, desired):
+    """`kernels.qp_constraints` on the controller's data at state x:
+    (rows, lows, N, f_0, T, t)."""
+    return qp_constraints(c._dynamics.stacked(x), c._consts_t, tuple(geom), desired, c._gains_t, tuple(c._squeeze))
 
 
 def test_controller_squeeze_reports_infeasible_as_none():
@@ -268,26 +273,26 @@ def test_controller_squeeze_reports_infeasible_as_none():
     c = ts.controller
     x = ts.plant.GetPositionsAndVelocities(ts.plant.GetMyContextFromRoot(root))
     geom, desired = ts.estimator.geometry(x), c.desired_input.Eval(c.GetMyContextFromRoot(root))
-    f = sc.internal_force
-    c._force = dataclasses.replace(f, friction_margin=-0.5)  # cones turned inside out: nothing fits
-    args = c._eq26_args(x, geom, desired)
-    rows, lows, N, _, T, toff = qp_constraints(*args, geom.D_O, geom.u, geom.n_O, c._mu, c._mu_O, c._min_normal, -0.5)
+    f, squeeze = sc.internal_force, c._squeeze
+    c._squeeze = squeeze._replace(friction_margin=-0.5)  # cones turned inside out: nothing fits
+    rows, lows, N, _, T, toff = squeeze_rows(c, x, geom, desired)
     assert c.internal_force_qp(x, geom, desired) is None
     assert squeeze_qp_reference(rows, lows, N, T, toff, geom.u, f.tangential_weight) is None
-    c._force = f
+    c._squeeze = squeeze
 
 
 def test_fig6_run_is_the_same_with_the_mathematical_program(monkeypatch):
     """0.3 s of the Fig. 6 run with the compiled squeeze and with the
     MathematicalProgram + Clarabel one (the controller before the compiled
     solver): the same zeta to 1e-9 and squeezes to Clarabel's tolerance."""
-    from rolldrake.simulation.controller import RollingController
-    from rolldrake.simulation.tracking import simulate_tracking
+    from rolldrake.simulation.runs.tracking import simulate_tracking
+    from rolldrake.simulation.systems.controller import RollingController
 
-    def clarabel(self, args, geom):
-        f = self._force
-        rows, lows, N, _, T, t = qp_constraints(*args, geom.D_O, geom.u, geom.n_O, self._mu, self._mu_O, self._min_normal, f.friction_margin)
-        return squeeze_qp_reference(rows, lows, N, T, t, geom.u, f.tangential_weight)
+    def clarabel(self, dyn, geom, desired):
+        rows, lows, N, _, T, t = qp_constraints(
+            dyn, self._consts_t, tuple(geom), desired, self._gains_t, tuple(self._squeeze)
+        )
+        return squeeze_qp_reference(rows, lows, N, T, t, geom.u, self._squeeze.tangential_weight)
 
     logs = []
     for patch in (False, True):
@@ -318,11 +323,10 @@ def test_no_internal_force_squeeze_is_f_0_alone():
     c = ts.controller
     x = ts.plant.GetPositionsAndVelocities(ts.plant.GetMyContextFromRoot(root))
     geom, desired = ts.estimator.geometry(x), c.desired_input.Eval(c.GetMyContextFromRoot(root))
-    args = c._eq26_args(x, geom, desired)
     seen = set()
     for fmin, margin in ((0.0, 1.0), (1e3, 1.0)):
-        c._min_normal, c._force = fmin, dataclasses.replace(sc.internal_force, friction_margin=margin)
-        rows, lows, N, _, T, toff = qp_constraints(*args, geom.D_O, geom.u, geom.n_O, c._mu, c._mu_O, fmin, margin)
+        c._squeeze = c._squeeze._replace(min_normal=fmin, friction_margin=margin)
+        rows, lows, N, _, T, toff = squeeze_rows(c, x, geom, desired)
         assert N.shape[1] == 0
         got, want = c.internal_force_qp(x, geom, desired), squeeze_qp_reference(rows, lows, N, T, toff, geom.u, 0.0)
         assert (got is None) == (want is None)

@@ -1,7 +1,8 @@
 """Running a track: SIGINT/SIGTERM stop it cleanly (one line, exit 130/143,
 complete outputs up to then), outputs are renamed into place whole, a new
 run first removes the old outputs, Meshcat listens on loopback only and says
-nothing unless asked, and a long hold does not creep (issue 8)."""
+nothing unless asked, and a long hold does not creep (docs/decisions/stopping-runs.md,
+docs/decisions/internal-force-command.md)."""
 
 from __future__ import annotations
 
@@ -15,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import ROOT
-from rolldrake.simulation.builders import make_meshcat
+
+from rolldrake.simulation.runs.builders import make_meshcat
+from rolldrake.simulation.runs.stop import StopRequest
+from rolldrake.simulation.runs.tracking import OUTPUT_FILES, make_tracking_diagram, simulate_tracking, write_outputs
 from rolldrake.simulation.scenario import load_scenario
-from rolldrake.simulation.stop import StopRequest
-from rolldrake.simulation.tracking import OUTPUT_FILES, make_tracking_diagram, simulate_tracking, write_outputs
 
 TRACK = [sys.executable, "-m", "rolldrake", "track"]
 
@@ -76,7 +77,7 @@ def test_signal_while_writing_stops_after_the_current_file(tmp_path, monkeypatch
     """A signal arriving while tracking.png is drawn: that file is finished
     and renamed, replay.html is not written, summary.json says what is missing;
     the run itself (complete) keeps failure_kind 'none'."""
-    import rolldrake.simulation.plots as plots
+    import rolldrake.simulation.outputs.tracking_plot as plots
 
     sc = load_scenario()
     sc.duration = 0.05
@@ -98,6 +99,34 @@ def test_signal_while_writing_stops_after_the_current_file(tmp_path, monkeypatch
     assert summary["failure_kind"] == "none" and "not written: replay.html" in summary["outputs_interrupted"]
 
 
+def test_the_lift_stops_and_writes_as_the_tracking_run_does(tmp_path, monkeypatch):
+    """The lift runs on the same loop and writer: a stop seen by its
+    divergence check ends it at a log sample (interrupted), and a signal while
+    lift.png is drawn finishes that file and leaves replay.html out."""
+    import rolldrake.simulation.outputs.lift_plot as lift_plot
+    from rolldrake.simulation.runs.lift import load_lift_scenario, make_lift_diagram, simulate_lift, write_lift_outputs
+
+    sc = load_lift_scenario()
+    sc.duration = 1.0
+    ls = make_lift_diagram(sc, stop=StopAfter(6))
+    result = simulate_lift(ls, sc)
+    assert result.failure == f"interrupted by SIGINT at t = {5 * sc.log_period:.3f} s"
+    assert result.summary["interrupted"] is True and result.summary["t_end"] == pytest.approx(5 * sc.log_period)
+    meshcat, stop = make_meshcat(), StopRequest()
+    draw = lift_plot.plot_lift
+
+    def draw_and_get_signal(*a, **kw):
+        stop._handle(signal.SIGTERM, None)
+        return draw(*a, **kw)
+
+    monkeypatch.setattr(lift_plot, "plot_lift", draw_and_get_signal)
+    assert write_lift_outputs(ls, sc, result, tmp_path, meshcat, stop=stop) == ["log.npz", "summary.json", "lift.png"]
+    assert not (tmp_path / "replay.html").exists() and not list(tmp_path.glob(".*.tmp-*"))
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert "not written: replay.html" in summary["outputs_interrupted"]
+    assert len(np.load(tmp_path / "log.npz")["t"]) == 6
+
+
 def handles_sigterm(pid: int) -> bool:
     """The process catches SIGTERM (its SigCgt mask in /proc): rolldrake's
     main() has installed its StopRequest (Python itself catches only SIGINT)."""
@@ -111,8 +140,12 @@ def run_and_signal(runs: list[tuple[Path, list[str], float | None, int]]) -> lis
     """Start every (out, args, delay, signal) run at once; send each its signal
     `delay` s after the start, or (delay None) as soon as its handlers are installed."""
     t0 = time.monotonic()
-    procs = [subprocess.Popen(TRACK + args + ["--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
-             for out, args, _, _ in runs]  # fmt: skip
+    procs = [
+        subprocess.Popen(
+            TRACK + args + ["--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT
+        )
+        for out, args, _, _ in runs
+    ]
     for proc, (_, _, delay, sig) in sorted(zip(procs, runs), key=lambda pr: -1.0 if pr[1][2] is None else pr[1][2]):
         if delay is None:
             while not handles_sigterm(proc.pid) and time.monotonic() < t0 + 120:
@@ -134,16 +167,20 @@ def test_signals_at_several_moments_give_one_line_and_whole_outputs(tmp_path):
     signal next to them. Each: exit 130 / 143 / 0 and one line on stderr (none
     for the plain run); the interrupted simulation writes log.npz and
     summary.json up to then, every file whole; the start-up one writes nothing."""
-    early, late, plain = run_and_signal([
-        (tmp_path / "early", ["--duration", "1e5"], None, signal.SIGINT),
-        (tmp_path / "late", ["--duration", "1e5", "--contact", "hydroelastic"], 15.0, signal.SIGTERM),
-        (tmp_path / "plain", ["--duration", "0.02"], 0.0, 0),  # signal 0: none, only a check that it exists
-    ])  # fmt: skip
+    early, late, plain = run_and_signal(
+        [
+            (tmp_path / "early", ["--duration", "1e5"], None, signal.SIGINT),
+            (tmp_path / "late", ["--duration", "1e5", "--contact", "hydroelastic"], 15.0, signal.SIGTERM),
+            (tmp_path / "plain", ["--duration", "0.02"], 0.0, 0),  # signal 0: none, only a check that it exists
+        ]
+    )
     # without a signal: two lines on stdout, nothing on stderr (no 'Meshcat listening'), replay.html recorded
     assert plain.returncode == 0 and plain.stderr == "" and len(plain.stdout.splitlines()) == 2, plain.stderr
     assert check_outputs(tmp_path / "plain", summary_interrupted=False)["failure_kind"] == "none"
     assert (tmp_path / "plain" / "replay.html").is_file()
-    assert early.returncode == 130 and early.stderr == "interrupted by SIGINT while starting\n" and early.stdout == "", early.stderr
+    assert (
+        early.returncode == 130 and early.stderr == "interrupted by SIGINT while starting\n" and early.stdout == ""
+    ), early.stderr
     assert not (tmp_path / "early").exists()
     lines = late.stderr.strip().splitlines()
     assert late.returncode == 143 and len(lines) == 1 and late.stdout == "", late.stderr
@@ -162,7 +199,9 @@ def test_a_new_run_first_removes_the_old_outputs(tmp_path):
     (tmp_path / "notes.txt").write_text("mine")
     bad = tmp_path / "bad.yaml"
     bad.write_text("duration: -1\n")
-    res = subprocess.run(TRACK + ["--scenario", str(bad), "--out", str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
+    res = subprocess.run(
+        TRACK + ["--scenario", str(bad), "--out", str(tmp_path)], capture_output=True, text=True, cwd=ROOT
+    )
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml", "notes.txt"]
 
@@ -205,7 +244,7 @@ def hold_slip(tangential_weight: float) -> np.ndarray:
 
 def test_the_squeeze_that_minimizes_tangential_forces_stops_the_creep():
     """SAP's regularized friction lets a contact slide at a speed proportional
-    to its tangential force (docs/assumptions.md, Long runs). With the
+    to its tangential force (docs/decisions/internal-force-command.md). With the
     smallest squeeze the finger contacts creep at 0.04-0.15 mm/s while the
     grasp is held (and lose a contact after 55 s); with the tangential term of
     the squeeze QP every one stays below 0.01 mm/s."""
@@ -217,10 +256,10 @@ def test_the_squeeze_that_minimizes_tangential_forces_stops_the_creep():
 
 def test_the_hold_scenario_is_fig6_held_to_61_s():
     """models/scenarios/fig6_hold.yaml differs from fig6.yaml only in its
-    duration and the hydroelastic mesh (docs/assumptions.md, Long runs)."""
+    duration and the hydroelastic mesh (docs/decisions/internal-force-command.md)."""
     import dataclasses
 
-    from rolldrake.paths import MODELS
+    from rolldrake.inputs.paths import MODELS
 
     fig6, hold = load_scenario(), load_scenario(MODELS / "scenarios" / "fig6_hold.yaml")
     assert hold.duration == 61.0 and hold.moves[-1].end == 1.0
@@ -253,8 +292,13 @@ def test_runs_stop_on_sigint_with_their_outputs_up_to_then(tmp_path, command):
     """`rolldrake lift` and `experiment` answer SIGINT as track does: one
     line, exit 130, and log.npz and summary.json (interrupted) up to the signal."""
     out = tmp_path / command
-    p = subprocess.Popen([sys.executable, "-m", "rolldrake", command, "--duration", "1e5", "--out", str(out)],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)  # fmt: skip
+    p = subprocess.Popen(
+        [sys.executable, "-m", "rolldrake", command, "--duration", "1e5", "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+    )
     time.sleep(8.0)  # start-up (imports, the plant) is over: the run is simulating
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=120)

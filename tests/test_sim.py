@@ -10,13 +10,19 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import GRASPS, ROOT
 
 import rolldrake
-from conftest import GRASPS, ROOT
-from rolldrake.paths import resolve
-from rolldrake.simulation.initial import initial_state
+from rolldrake.inputs.paths import resolve
+from rolldrake.simulation.plant.initial import initial_state
+from rolldrake.simulation.runs.tracking import (
+    initial_plant_state,
+    make_simulator,
+    make_tracking_diagram,
+    simulate_tracking,
+    write_outputs,
+)
 from rolldrake.simulation.scenario import load_scenario
-from rolldrake.simulation.tracking import initial_plant_state, make_simulator, make_tracking_diagram, simulate_tracking, write_outputs
 
 
 def short(**kw):
@@ -36,7 +42,7 @@ def run_and_write(sc, out, meshcat=None):
 
 @pytest.fixture(scope="module")
 def point_run(tmp_path_factory):
-    from rolldrake.simulation.builders import make_meshcat
+    from rolldrake.simulation.runs.builders import make_meshcat
 
     out = tmp_path_factory.mktemp("point")
     return out, run_and_write(short(), out, make_meshcat())
@@ -55,7 +61,14 @@ def test_tracking_converges_with_point_contact(point_run):
     # K_P = 1000, K_V = 20: |error| decays like exp(-10 t); at 0.4 s about 2 %
     assert np.all(err[log["t"] > 0.3].max(axis=0) < 0.1 * e0)
     summary = json.loads((out / "summary.json").read_text())
-    for key in ("final_error", "max_slip_speed", "min_normal_force", "contact_lost", "contact_model", "realtime_factor"):
+    for key in (
+        "final_error",
+        "max_slip_speed",
+        "min_normal_force",
+        "contact_lost",
+        "contact_model",
+        "realtime_factor",
+    ):
         assert key in summary
     assert summary["contact_lost"] is False and summary["contact_model"] == "point"
     assert summary["min_normal_force"] > 0.5
@@ -105,8 +118,8 @@ def test_estimator_matches_analysis_at_nominal_pose():
 def test_internal_force_command_keeps_forces_in_cones():
     """At the perturbed start: f_CB = f_0 + N_B k_B from the QP has every finger
     force and the eq. 11 force between the discs inside the margin cones."""
-    from rolldrake.simulation.contact_map import object_contact_force
-    from rolldrake.simulation.kernels import internal_world
+    from rolldrake.simulation.numerics.contact_map import object_contact_force
+    from rolldrake.simulation.numerics.kernels import internal_world
 
     sc = short()
     ts = make_tracking_diagram(sc, None)
@@ -142,7 +155,16 @@ def test_no_internal_force_fails_and_keeps_logs(tmp_path):
     sc = short(duration=0.3)
     sc.internal_force.mode = "none"
     out = subprocess.run(
-        [sys.executable, "-m", "rolldrake", "track", "--scenario", str(_write(tmp_path, sc)), "--out", str(tmp_path / "o")],
+        [
+            sys.executable,
+            "-m",
+            "rolldrake",
+            "track",
+            "--scenario",
+            str(_write(tmp_path, sc)),
+            "--out",
+            str(tmp_path / "o"),
+        ],
         capture_output=True,
         text=True,
         cwd=ROOT,
@@ -165,12 +187,20 @@ def _write(tmp_path, sc):
 def test_bad_scenario_one_line_error(tmp_path):
     p = tmp_path / "bad.yaml"
     p.write_text("kp: -5\n")
-    out = subprocess.run([sys.executable, "-m", "rolldrake", "track", "--scenario", str(p)], capture_output=True, text=True, cwd=ROOT)
+    out = subprocess.run(
+        [sys.executable, "-m", "rolldrake", "track", "--scenario", str(p)], capture_output=True, text=True, cwd=ROOT
+    )
     assert out.returncode == 2
     assert out.stderr.strip().splitlines() == [f"error: {p}: kp: must be >= 0 and <= 1e+07, got -5"]
-    for text, field in (("gain: 3\n", "gain"), ("gains: 3\n", "gains: expected a mapping"), ("moves: {a: 1}\n", "moves")):
+    for text, field in (
+        ("gain: 3\n", "gain"),
+        ("gains: 3\n", "gains: expected a mapping"),
+        ("moves: {a: 1}\n", "moves"),
+    ):
         p.write_text(text)
-        out = subprocess.run([sys.executable, "-m", "rolldrake", "track", "--scenario", str(p)], capture_output=True, text=True, cwd=ROOT)
+        out = subprocess.run(
+            [sys.executable, "-m", "rolldrake", "track", "--scenario", str(p)], capture_output=True, text=True, cwd=ROOT
+        )
         assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1 and field in out.stderr, out.stderr
 
 
@@ -179,7 +209,10 @@ def test_qp_period_must_be_a_multiple_of_the_control_period(tmp_path):
 
     p = tmp_path / "qp.yaml"
     p.write_text("internal_force: {period: 0.021}\ncontrol_period: 0.004\n")
-    with pytest.raises(ScenarioError, match=r"qp.yaml: internal_force.period: must be a multiple of control_period \(0.004\), got 0.021$"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"qp.yaml: internal_force.period: must be a multiple of control_period \(0.004\), got 0.021$",
+    ):
         load_scenario(p)
     p.write_text("internal_force: {period: 0.021}\n")  # eq. 25 unsampled (the default): the QP has its own event
     assert load_scenario(p).internal_force.period == 0.021
@@ -204,10 +237,20 @@ def test_replay_html_renders_the_scene(point_run, tmp_path):
     shot = tmp_path / "replay.png"
     subprocess.run(
         [
-            CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-            "--disable-background-networking", "--disable-component-update", "--disable-sync",
-            f"--user-data-dir={tmp_path / 'profile'}", "--window-size=800,600", "--virtual-time-budget=8000",
-            f"--screenshot={shot}", (out / "replay.html").as_uri(),
+            CHROMIUM,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            f"--user-data-dir={tmp_path / 'profile'}",
+            "--window-size=800,600",
+            "--virtual-time-budget=8000",
+            f"--screenshot={shot}",
+            (out / "replay.html").as_uri(),
         ],
         capture_output=True,
         timeout=120,
@@ -230,8 +273,14 @@ def test_replay_html_renders_the_scene(point_run, tmp_path):
         ("grasp: package://rolldrake/grasps/fig3b.yaml\n", "Condition 1 fails"),
         ("grasp: package://rolldrake/grasps/fig3d.yaml\n", "Condition 2 fails"),
         ("grasp: package://rolldrake/grasps/sphere3.yaml\n", "the simulation is planar"),
-        ("grasp: package://rolldrake/grasps/chain3.yaml\nhand: package://rolldrake/hand_fig3c.sdf\n", "hand: package://rolldrake/hand_fig3c.sdf: finger f5: no model instance named 'f5'"),
-        ("initial_error: {left.q: 0.1}\n", "initial_error.left.q: unknown zeta component 'left.q' (valid: left.x, left.y, left.phi, right.y)"),
+        (
+            "grasp: package://rolldrake/grasps/chain3.yaml\nhand: package://rolldrake/hand_fig3c.sdf\n",
+            "hand: package://rolldrake/hand_fig3c.sdf: finger f5: no model instance named 'f5'",
+        ),
+        (
+            "initial_error: {left.q: 0.1}\n",
+            "initial_error.left.q: unknown zeta component 'left.q' (valid: left.x, left.y, left.phi, right.y)",
+        ),
         ("moves: [{zeta: right.y, delta: 0.01, start: 0.5, end: 0.2}]\n", "moves[0]: needs 0 <= start < end"),
         ("plant:\n  time_step: 0.0\n", "plant.time_step: must be > 0 and <= 0.01, got 0"),
     ],
@@ -254,7 +303,7 @@ def test_simulated_object_contact_force_obeys_eq11():
     """Analysis vs Drake: the force between the discs that the plant computes
     equals eq. 11 evaluated with the finger forces the plant computes
     (gravity in h_B, mid-run while the right disc rises)."""
-    from rolldrake.simulation.contact_map import object_contact_force
+    from rolldrake.simulation.numerics.contact_map import object_contact_force
 
     sc = short()
     ts = make_tracking_diagram(sc, None)
@@ -307,8 +356,32 @@ def test_hand_file_must_give_the_grasps_friction(tmp_path):
     g.write_text((GRASPS / "fig3c.yaml").read_text().replace("friction: 0.5", "friction: 0.8"))
     p = tmp_path / "s.yaml"
     p.write_text(f"grasp: {g}\nhand: package://rolldrake/hand_fig3c.sdf\n")
-    out = subprocess.run([sys.executable, "-m", "rolldrake", "track", "--scenario", str(p), "--out", str(tmp_path / "o")], capture_output=True, text=True, cwd=ROOT)
+    out = subprocess.run(
+        [sys.executable, "-m", "rolldrake", "track", "--scenario", str(p), "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
     lines = [ln for ln in out.stderr.strip().splitlines() if not ln.startswith("INFO:drake")]
     assert out.returncode == 2 and lines == [
-        f"error: {p}: hand: finger f1: its pad (friction 0.5) on objects of friction 0.8 gives 0.6154, the grasp {g} says 0.8"
+        f"error: {p}: hand: finger f1: its pad (friction 0.5) on objects of friction 0.8 gives 0.6154, "
+        f"the grasp {g} says 0.8"
     ], out.stderr
+
+
+def test_every_run_scenario_has_the_shared_fields():
+    """Tracking, experiment and lift scenarios all carry the fields the shared
+    run pieces read (runs.base.RunScenario): the plant, the loop and the loggers
+    are built from them alike."""
+    import typing
+
+    from rolldrake.simulation.runs.base import RunScenario
+    from rolldrake.simulation.runs.experiment import ExperimentScenario
+    from rolldrake.simulation.runs.lift import LiftScenario
+    from rolldrake.simulation.scenario import Scenario
+
+    shared = {k: v for k, v in typing.get_type_hints(RunScenario).items() if k != "source"}
+    for schema in (Scenario, ExperimentScenario, LiftScenario):
+        hints = typing.get_type_hints(schema)
+        assert {k: hints[k] for k in shared} == shared, schema
+        assert isinstance(schema().source, str)

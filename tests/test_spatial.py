@@ -1,8 +1,8 @@
 """Spatial (soft-finger) grasps with hand-derived dimensions."""
 
+from conftest import GRASPS
 
 import rolldrake
-from conftest import GRASPS
 
 
 def test_one_sphere_three_fingers():

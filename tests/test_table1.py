@@ -1,9 +1,9 @@
 """Table I of the paper, cell by cell, from the grasp files of Fig. 3."""
 
 import pytest
+from conftest import GRASPS
 
 import rolldrake
-from conftest import GRASPS
 
 # (size D_B, rank D_B, size [-D_L D_B], rank [-D_L D_B], I_M, I_I, I_IO, C1, C2, C3)
 TABLE_I = {
@@ -40,7 +40,9 @@ def test_table1_script_prints_every_row():
 
     from conftest import ROOT
 
-    out = subprocess.run([sys.executable, str(ROOT / "scripts" / "table1.py")], capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "table1.py")], capture_output=True, text=True, check=True
+    )
     lines = [ln for ln in out.stdout.splitlines() if ln.startswith("(")]
     assert [ln.split()[0] for ln in lines] == ["(a)", "(b)", "(c)", "(d)"]
     # row (c): 10x6 6 10x14 10 4 4 0 yes yes yes

@@ -1,6 +1,6 @@
 # Section X (Fig. 8): two cylinders on a table, one finger link on each, the
 # contacts 45 deg below the line of centres (a grasp of the Fig. 3(a) kind).
-# Sizes, masses and friction are ours (the paper gives none; docs/assumptions.md).
+# Sizes, masses and friction are ours (the paper gives none; docs/decisions/lift-parameters.md).
 dimension: 2
 friction: 0.8
 objects:

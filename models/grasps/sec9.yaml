@@ -1,7 +1,7 @@
 # The Section IX experiment (Fig. 7): two discs of radius 0.01 m held by the
 # three planar three-joint fingers of the Hiroshima Hand, each disc touching
 # the third link of its fingers. Which finger touches which disc and where is
-# not in the paper (docs/assumptions.md): f1 from below-left and f2 from
+# not in the paper (docs/decisions/hands-and-physical-numbers.md): f1 from below-left and f2 from
 # above-left hold the left disc against the right one, f3 pushes the right
 # disc from the right. With normals through the centres, all three finger
 # forces nearly push along their normals (margin 0.91). 10 g discs.

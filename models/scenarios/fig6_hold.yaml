@@ -1,8 +1,8 @@
 # The Fig. 6 run (fig6.yaml) followed by 60 s of holding still: y_B2 rises
 # 0.01 m over the first second, then zeta_d stays constant until t = 61 s.
 # Every contact must be kept with errors below 1 mm and 1 mrad, with point
-# and (--contact hydroelastic) hydroelastic contact (docs/assumptions.md,
-# "Long runs"). Point contact takes about a minute; hydroelastic about 15.
+# and (--contact hydroelastic) hydroelastic contact (docs/decisions/internal-force-command.md,
+# the long holds). Point contact takes about a minute; hydroelastic about 15.
 grasp: package://rolldrake/grasps/fig3c.yaml
 hand: package://rolldrake/hand_fig3c.sdf
 moves:

@@ -1,6 +1,6 @@
 # Section X, Fig. 8: two cylinders lifted from a table by constant finger
 # torques (`rolldrake lift`). Every number is ours (the paper gives none);
-# docs/assumptions.md, "Section X: the lift", says why.
+# docs/decisions/lift-parameters.md says why.
 grasp: package://rolldrake/grasps/lift.yaml
 finger:
   link_lengths: [0.06, 0.08, 0.05]   # proximal, middle, distal [m]

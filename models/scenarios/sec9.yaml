@@ -6,7 +6,7 @@
 #   theta_dot = K J_F^+ C (zeta_d - zeta),  C = D_LB B,  K = k I,
 # with a self-motion term in the null space of J_F. Eq. 28 has no
 # internal-force term: the grasp starts preloaded (internal_force below picks
-# the squeeze once, at t = 0). Decisions: docs/assumptions.md.
+# the squeeze once, at t = 0). Decisions: docs/decisions/experiment-eq28.md.
 grasp: package://rolldrake/grasps/sec9.yaml
 hand: package://rolldrake/hand_sec9.sdf
 moves:

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .constraints import finger_normal
-from .grasp import Grasp
+from rolldrake.analysis.constraints import finger_normal
+from rolldrake.analysis.grasp import Grasp
 
 
 def tangent_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -14,7 +14,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .grasp import Grasp
+from rolldrake.analysis.grasp import Grasp
 
 
 def skew(v: np.ndarray) -> np.ndarray:

@@ -2,7 +2,7 @@
 and Condition 3 (eq. 21, Appendix III) with its direct form and a margin.
 
 Condition 3 is evaluated at rest, p_B-dot = 0: the Coriolis terms vanish, so
-h_B = 0 and b = 0, hence lambda_1-hat = lambda_1 (docs/assumptions.md).
+h_B = 0 and b = 0, hence lambda_1-hat = lambda_1 (docs/decisions/condition-3-program.md).
 """
 
 from __future__ import annotations
@@ -11,7 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cones import block_diag
+from rolldrake.analysis.cones import block_diag
+from rolldrake.analysis.lp import Block, LPStatus, solve_blocks
 
 
 def times_block_diag(M: np.ndarray, blocks: list[np.ndarray]) -> np.ndarray:
@@ -31,7 +32,7 @@ def sparse_rows_times(M: np.ndarray, X: np.ndarray) -> np.ndarray:
         nz = np.flatnonzero(row)
         out[i] = row[nz] @ X[nz]
     return out
-from .lp import Block, LPStatus, solve_blocks
+
 
 #: Multipliers count as non-negative above -LAMBDA_RTOL * force scale.
 LAMBDA_RTOL = 1e-7
@@ -97,7 +98,9 @@ class Condition3:
     unbounded: bool  # eq. 21 is unbounded: lambda_1 can grow without limit
     margin: float  # see `condition_3`
     squeeze_kappa: float  # the cones of friction kappa mu in which squeeze_lambda are multipliers
-    squeeze_lambda: np.ndarray | None  # its multipliers in those cones, each <= 1 (None: no such force, or Condition 3 fails)
+    squeeze_lambda: (
+        np.ndarray | None
+    )  # its multipliers in those cones, each <= 1 (None: no such force, or Condition 3 fails)
     squeeze: np.ndarray | None  # f_C = V(kappa) lambda of the best internal force
     z_cap: float
     tol: float
@@ -299,7 +302,7 @@ class Condition3Problem:
 LARGE_LP_ENTRIES = 20_000
 
 
-def _interior_witnesses(p: "Condition3Problem", E: np.ndarray):
+def _interior_witnesses(p: Condition3Problem, E: np.ndarray):
     """Witnesses of eq. 21 without 2 I_M LPs, when an internal force d has every
     cone multiplier strictly positive (one LP, `interior_block`): then every
     direction's minimum-norm solution x of D_B^T V x = M_B B e plus t d, t
@@ -314,7 +317,7 @@ def _interior_witnesses(p: "Condition3Problem", E: np.ndarray):
     if w <= 1e-6:
         return None
     d = sol[0][:-1] + w
-    R = (p.M_B @ p.B @ E.T)  # one column per direction
+    R = p.M_B @ p.B @ E.T  # one column per direction
     D_B, nb = p.D_B, p.D_B.shape[1]
     G = np.zeros((nb, nb))
     rows = 0

@@ -15,41 +15,45 @@ from pathlib import Path
 
 import numpy as np
 
-from ..inputs import TOP, brief, load_yaml, shown
+from rolldrake.inputs.errors import InputError
+from rolldrake.inputs.limits import (
+    GRASP_ANGLE_LIMIT,
+    GRASP_CONE_EDGES_RANGE,
+    GRASP_DIRECTION_LIMIT,
+    GRASP_FRICTION_RANGE,
+    GRASP_MASS_RANGE,
+    GRASP_MASS_RATIO_LIMIT,
+    GRASP_MAX_FINGERS,
+    GRASP_MAX_NAME,
+    GRASP_MAX_OBJECTS,
+    GRASP_PATCH_LIMIT,
+    GRASP_POSITION_LIMIT,
+    GRASP_RADIUS_RANGE,
+    GRASP_RADIUS_RATIO_LIMIT,
+)
+from rolldrake.inputs.safe_yaml import TOP, brief, load_yaml, shown
 
 #: Two listed objects "touch" when |c_i - c_l| - (r_i + r_l) lies within this
-#: fraction of (r_i + r_l); closer than that is an overlap (docs/assumptions.md).
+#: fraction of (r_i + r_l); closer than that is an overlap (docs/decisions/eq30-sign-and-contact-normals.md).
 TOUCH_RTOL = 1e-3
 
 #: Default number of force edges of a spatial polyhedral friction cone (eq. 16).
 DEFAULT_CONE_EDGES = 8
 #: Default contact-patch radius [m] giving the soft-finger torsion limit
-#: |n| <= (2/3) mu a f_n (docs/assumptions.md).
+#: |n| <= (2/3) mu a f_n (docs/decisions/friction-cone-edges.md).
 DEFAULT_PATCH_RADIUS = 0.005
 
-#: Limits where a value could only give nonsense (docs/assumptions.md, "Input limits").
-RADIUS_RANGE = (1e-4, 100.0)  # m
-POSITION_LIMIT = 1e4  # m, |component|
-MASS_RANGE = (1e-6, 1e6)  # kg
-MASS_RATIO_LIMIT = 1e4  # heaviest / lightest object
-RADIUS_RATIO_LIMIT = 1e3  # largest / smallest radius
-FRICTION_RANGE = (0.0, 10.0)  # mu in (0, 10]
-ANGLE_LIMIT = 720.0  # deg, |angle_deg|
-DIRECTION_LIMIT = 1e6  # |component| of a 3-D direction
-PATCH_LIMIT = 1.0  # m
-CONE_EDGES_RANGE = (3, 64)
+# The ranges of the file's values are the limits table's grasp section
+# (rolldrake.inputs.limits, GRASP_*), the only place a range is written.
 #: Two contact points coincide when closer than this fraction of the radius.
 POINT_RTOL = 1e-3
-#: At most this many objects and finger contacts (analyze's cost grows with them; bench/analysis.py).
-MAX_OBJECTS = 1000
-MAX_FINGERS = 4000
-NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,63}")
+NAME_RE = re.compile(rf"[A-Za-z_][A-Za-z0-9_]{{0,{GRASP_MAX_NAME - 1}}}")
 
 PLANAR_COORDS = ("x", "y", "phi")
 SPATIAL_COORDS = ("x", "y", "z", "wx", "wy", "wz")
 
 
-class GraspError(ValueError):
+class GraspError(InputError):
     """A grasp file is invalid; the message is one line: 'FILE: FIELD: problem'."""
 
 
@@ -185,7 +189,10 @@ class _Reader:
         if not isinstance(value, str) or not value:
             self.fail(where, f"expected a non-empty name, got {brief(value)}")
         if not NAME_RE.fullmatch(value):
-            self.fail(where, f"a name must be an identifier (letters, digits, _; at most 64), got {brief(value)}")
+            self.fail(
+                where,
+                f"a name must be an identifier (letters, digits, _; at most {GRASP_MAX_NAME}), got {brief(value)}",
+            )
         return value
 
     def ref(self, value, where):
@@ -203,7 +210,7 @@ class _Reader:
 
 
 def load_grasp(path: str | Path) -> Grasp:
-    """Load and validate a grasp YAML file (see models/grasps/README.md)."""
+    """Load and validate a grasp YAML file (docs/reference/grasp-file.md)."""
     data, _ = load_yaml(path, GraspError, kind="grasp")
     return grasp_from_dict(data, source=str(path))
 
@@ -224,18 +231,22 @@ def grasp_from_dict(data, source: str = "<memory>") -> Grasp:
     dim = data["dimension"]
     if isinstance(dim, bool) or dim not in (2, 3):
         rd.fail("dimension", f"must be 2 (planar) or 3 (spatial), got {brief(dim)}")
-    mu = rd.number(data["friction"], "friction", positive=True, hi=FRICTION_RANGE[1])
-    mu_o = rd.number(data.get("object_friction", mu), "object_friction", positive=True, hi=FRICTION_RANGE[1])
+    mu_hi = GRASP_FRICTION_RANGE[1]
+    mu = rd.number(data["friction"], "friction", positive=True, hi=mu_hi)
+    mu_o = rd.number(data.get("object_friction", mu), "object_friction", positive=True, hi=mu_hi)
     cone_edges = data.get("cone_edges", DEFAULT_CONE_EDGES)
-    lo_e, hi_e = CONE_EDGES_RANGE
+    lo_e, hi_e = GRASP_CONE_EDGES_RANGE
     if isinstance(cone_edges, bool) or not isinstance(cone_edges, int) or not lo_e <= cone_edges <= hi_e:
         rd.fail("cone_edges", f"must be an integer from {lo_e} to {hi_e}, got {brief(cone_edges)}")
-    patch = rd.number(data.get("patch_radius", DEFAULT_PATCH_RADIUS), "patch_radius", nonnegative=True, hi=PATCH_LIMIT)
+    patch = rd.number(
+        data.get("patch_radius", DEFAULT_PATCH_RADIUS), "patch_radius", nonnegative=True, hi=GRASP_PATCH_LIMIT
+    )
 
     objects, index = [], {}
-    raw_objects = rd.seq(data["objects"], "objects", MAX_OBJECTS)
+    raw_objects = rd.seq(data["objects"], "objects", GRASP_MAX_OBJECTS)
     if not raw_objects:
         rd.fail("objects", "at least one object is needed")
+    (r_lo, r_hi), (m_lo, m_hi) = GRASP_RADIUS_RANGE, GRASP_MASS_RANGE
     for k, o in enumerate(raw_objects):
         w = f"objects[{k}]"
         rd.mapping(o, w, required=("name", "radius", "mass", "position"))
@@ -246,16 +257,20 @@ def grasp_from_dict(data, source: str = "<memory>") -> Grasp:
         objects.append(
             GraspObject(
                 name=name,
-                radius=rd.number(o["radius"], f"{w}.radius", positive=True, lo=RADIUS_RANGE[0], hi=RADIUS_RANGE[1]),
-                mass=rd.number(o["mass"], f"{w}.mass", positive=True, lo=MASS_RANGE[0], hi=MASS_RANGE[1]),
-                position=rd.vector(o["position"], f"{w}.position", dim, POSITION_LIMIT),
+                radius=rd.number(o["radius"], f"{w}.radius", positive=True, lo=r_lo, hi=r_hi),
+                mass=rd.number(o["mass"], f"{w}.mass", positive=True, lo=m_lo, hi=m_hi),
+                position=rd.vector(o["position"], f"{w}.position", dim, GRASP_POSITION_LIMIT),
             )
         )
-    for attr, limit, unit in (("mass", MASS_RATIO_LIMIT, "kg"), ("radius", RADIUS_RATIO_LIMIT, "m")):
+    for attr, limit, unit in (("mass", GRASP_MASS_RATIO_LIMIT, "kg"), ("radius", GRASP_RADIUS_RATIO_LIMIT, "m")):
         vals = [getattr(o, attr) for o in objects]
         k_hi, k_lo = int(np.argmax(vals)), int(np.argmin(vals))
         if vals[k_hi] > limit * vals[k_lo]:
-            rd.fail(f"objects[{k_hi}].{attr}", f"{vals[k_hi]:g} {unit} is more than {limit:g} times that of {objects[k_lo].name!r} ({vals[k_lo]:g} {unit})")
+            rd.fail(
+                f"objects[{k_hi}].{attr}",
+                f"{vals[k_hi]:g} {unit} is more than {limit:g} times that of {objects[k_lo].name!r} ({vals[k_lo]:g} "
+                f"{unit})",
+            )
 
     def object_ref(value, where):
         nm = rd.ref(value, where)
@@ -264,15 +279,15 @@ def grasp_from_dict(data, source: str = "<memory>") -> Grasp:
         return index[nm]
 
     fingers, seen_fingers = [], set()
-    for k, f in enumerate(rd.seq(data["finger_contacts"], "finger_contacts", MAX_FINGERS)):
+    for k, f in enumerate(rd.seq(data["finger_contacts"], "finger_contacts", GRASP_MAX_FINGERS)):
         w = f"finger_contacts[{k}]"
         if dim == 2:
             rd.mapping(f, w, required=("finger", "object", "angle_deg"), optional=("friction",))
-            a = math.radians(rd.number(f["angle_deg"], f"{w}.angle_deg", limit=ANGLE_LIMIT))
+            a = math.radians(rd.number(f["angle_deg"], f"{w}.angle_deg", limit=GRASP_ANGLE_LIMIT))
             u = np.array([math.cos(a), math.sin(a)])
         else:
             rd.mapping(f, w, required=("finger", "object", "direction"), optional=("friction",))
-            u = rd.vector(f["direction"], f"{w}.direction", 3, DIRECTION_LIMIT)
+            u = rd.vector(f["direction"], f"{w}.direction", 3, GRASP_DIRECTION_LIMIT)
             norm = np.linalg.norm(u)
             if norm < 1e-9:
                 rd.fail(f"{w}.direction", "must be a non-zero vector")
@@ -286,7 +301,7 @@ def grasp_from_dict(data, source: str = "<memory>") -> Grasp:
                 finger=finger,
                 object=object_ref(f["object"], f"{w}.object"),
                 direction=u,
-                friction=rd.number(f.get("friction", mu), f"{w}.friction", positive=True, hi=FRICTION_RANGE[1]),
+                friction=rd.number(f.get("friction", mu), f"{w}.friction", positive=True, hi=mu_hi),
             )
         )
 
@@ -379,7 +394,8 @@ def _check_distinct_points(rd: _Reader, objects, fingers, dim: int) -> None:
                 j = js[int(close[0])]
                 rd.fail(
                     f"finger_contacts[{j}].{angle}",
-                    f"finger {fingers[j].finger!r} is on the point where {objects[i].name!r} touches {objects[l].name!r}",
+                    f"finger {fingers[j].finger!r} is on the point where {objects[i].name!r} touches "
+                    f"{objects[l].name!r}",
                 )
         if len(js) > 1:
             order = np.argsort(pts[:, 0], kind="stable")
@@ -392,5 +408,6 @@ def _check_distinct_points(rd: _Reader, objects, fingers, dim: int) -> None:
                         j0, j1 = sorted((js[order[a]], js[order[b]]))
                         rd.fail(
                             f"finger_contacts[{j1}].{angle}",
-                            f"fingers {fingers[j0].finger!r} and {fingers[j1].finger!r} touch {objects[i].name!r} at the same point",
+                            f"fingers {fingers[j0].finger!r} and {fingers[j1].finger!r} touch {objects[i].name!r} at "
+                            "the same point",
                         )

@@ -14,7 +14,7 @@ For the symmetric grasp (equal radii R, centres level, contacts at angle
 alpha on the left disc and 180 deg - alpha on the right), eq. 6 gives by
 hand y-dot = v cot(alpha), phi-dot_1 = -phi-dot_2 = -v / (R sin alpha),
 x-dot = 0: upward exactly when sin(alpha) < 0 (contacts below the line), the
-objects turning in opposite directions like gears (docs/assumptions.md).
+objects turning in opposite directions like gears (docs/decisions/lift-rule-reading.md).
 """
 
 from __future__ import annotations
@@ -23,10 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .constraints import constraint_matrices
-from .grasp import Grasp, grasp_from_dict
-from .motion import Motion, motion
-from .rank import numerical_rank
+from rolldrake.analysis.constraints import constraint_matrices
+from rolldrake.analysis.grasp import Grasp, GraspError, grasp_from_dict
+from rolldrake.analysis.motion import Motion, motion
+from rolldrake.analysis.rank import numerical_rank
 
 
 @dataclass(frozen=True)
@@ -44,8 +44,12 @@ class PushResponse:
     def to_dict(self, grasp: Grasp) -> dict:
         return {
             "push_speed": self.speed,
-            "finger_contact_height": dict(zip((fc.finger for fc in grasp.finger_contacts), map(float, self.finger_heights))),
-            "object_velocity": {o.name: dict(zip(("x", "y", "phi"), map(float, v))) for o, v in zip(grasp.objects, self.pdot_B)},
+            "finger_contact_height": dict(
+                zip((fc.finger for fc in grasp.finger_contacts), map(float, self.finger_heights))
+            ),
+            "object_velocity": {
+                o.name: dict(zip(("x", "y", "phi"), map(float, v))) for o, v in zip(grasp.objects, self.pdot_B)
+            },
             "rule_lifts": self.rule_lifts,
             "eq6_lifts": self.eq6_lifts,
         }
@@ -83,7 +87,12 @@ def object_contact_point(grasp: Grasp) -> np.ndarray:
 
 def finger_contact_points(grasp: Grasp) -> np.ndarray:
     """n x 2 world positions of the finger contacts."""
-    return np.array([grasp.objects[fc.object].position + grasp.objects[fc.object].radius * fc.direction for fc in grasp.finger_contacts])
+    return np.array(
+        [
+            grasp.objects[fc.object].position + grasp.objects[fc.object].radius * fc.direction
+            for fc in grasp.finger_contacts
+        ]
+    )
 
 
 def inward_directions(grasp: Grasp) -> np.ndarray:
@@ -105,16 +114,18 @@ def eq6_object_velocities(grasp: Grasp, pdot_LF: np.ndarray, mot: Motion | None 
 
 def horizontal_push(grasp: Grasp, speed: float = 1.0, mot: Motion | None = None) -> PushResponse:
     """The objects' velocities under the horizontal inward push (eq. 6) and
-    the paper's rule, for a grasp of the Fig. 3(a) kind (ValueError otherwise)."""
+    the paper's rule, for a grasp of the Fig. 3(a) kind (GraspError otherwise)."""
     mot = mot or motion_of(grasp)
     why = fig3a_kind(grasp, mot)
     if why:
-        raise ValueError(f"{grasp.source}: not a grasp of the Fig. 3(a) kind: {why}")
+        raise GraspError(f"{grasp.source}: not a grasp of the Fig. 3(a) kind: {why}")
     pdot_LF = (speed * inward_directions(grasp)).ravel()
     zeta_dot = np.linalg.solve(mot.L, pdot_LF)
     pdot_B = (mot.B @ zeta_dot).reshape(grasp.m, 3)
     heights = finger_contact_points(grasp)[:, 1] - object_contact_point(grasp)[1]
-    return PushResponse(speed, pdot_LF, zeta_dot, pdot_B, heights, bool(np.all(heights < 0)), bool(np.all(pdot_B[:, 1] > 0)))
+    return PushResponse(
+        speed, pdot_LF, zeta_dot, pdot_B, heights, bool(np.all(heights < 0)), bool(np.all(pdot_B[:, 1] > 0))
+    )
 
 
 def section_x(grasp: Grasp, mot: Motion | None = None) -> dict | None:
@@ -126,7 +137,9 @@ def section_x(grasp: Grasp, mot: Motion | None = None) -> dict | None:
     return horizontal_push(grasp, 1.0, mot).to_dict(grasp)
 
 
-def symmetric_fig3a(alpha_deg: float, radius: float = 0.1, mass: float = 1.0, friction: float = 0.5, source: str = "<fig3a>") -> Grasp:
+def symmetric_fig3a(
+    alpha_deg: float, radius: float = 0.1, mass: float = 1.0, friction: float = 0.5, source: str = "<fig3a>"
+) -> Grasp:
     """Fig. 3(a) with equal discs side by side (centres level, touching at the
     origin), the left finger at angle alpha on the left disc and the right
     finger mirrored (180 deg - alpha on the right disc)."""

@@ -46,12 +46,14 @@ class Block:
     def rows(self) -> int:
         return self.copies * (self.A_eq.shape[0] + self.A_in.shape[0])
 
-    def stacked(self, b_eqs: np.ndarray) -> list["Block"]:
+    def stacked(self, b_eqs: np.ndarray) -> list[Block]:
         """Copies of this block, copy k with b_eq = b_eqs[k], grouped so that a
         group's dense block-diagonal matrix has at most _CHUNK_ENTRIES entries."""
         per = max(1, int(np.sqrt(_CHUNK_ENTRIES / max(self.rows * self.size, 1))))
         return [
-            Block(self.A_eq, b_eqs[k : k + per], self.A_in, self.b_in, self.lb, self.ub, self.c, len(b_eqs[k : k + per]))
+            Block(
+                self.A_eq, b_eqs[k : k + per], self.A_in, self.b_in, self.lb, self.ub, self.c, len(b_eqs[k : k + per])
+            )
             for k in range(0, len(b_eqs), per)
         ]
 
@@ -95,8 +97,10 @@ _LARGE: list = [None, None]
 
 def _solve_program(chunk: list[Block]):
     refs, program = _LARGE
-    if program is not None and len(refs) == len(chunk) and all(
-        a is b.A_eq and i is b.A_in and n == b.copies for (a, i, n), b in zip(refs, chunk)
+    if (
+        program is not None
+        and len(refs) == len(chunk)
+        and all(a is b.A_eq and i is b.A_in and n == b.copies for (a, i, n), b in zip(refs, chunk))
     ):
         cached = program
         lo, hi = _chunk_bounds(chunk)
@@ -119,7 +123,9 @@ def _solve_program(chunk: list[Block]):
         else:
             _LARGE[:] = [[(b.A_eq, b.A_in, b.copies) for b in chunk], cached]
     prog, linear, bbox, cost = cached
-    bbox.evaluator().set_bounds(np.concatenate([b.tiled(b.lb) for b in chunk]), np.concatenate([b.tiled(b.ub) for b in chunk]))
+    bbox.evaluator().set_bounds(
+        np.concatenate([b.tiled(b.lb) for b in chunk]), np.concatenate([b.tiled(b.ub) for b in chunk])
+    )
     cost.evaluator().UpdateCoefficients(-np.concatenate([b.tiled(b.c) for b in chunk]), 0.0)
     result = _solver().Solve(prog)
     status = result.get_solution_result()

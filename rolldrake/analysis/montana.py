@@ -3,7 +3,7 @@ surfaces and curves.
 
 A surface is f(u) in R^3, u in R^2, with the outward normal f_u1 x f_u2. Its
 normalized Gauss frame is x = f_u1/|f_u1|, z = the unit normal, y = z x x,
-and its forms, for any chart (orthogonal or not, docs/assumptions.md), are
+and its forms, for any chart (orthogonal or not, docs/decisions/montana-forms.md), are
 
     M = [x y]^T [f_u1 f_u2]                   metric (2x2; diag(|f_u1|, |f_u2|) orthogonal)
     K = [x y]^T [z_u1 z_u2] M^-1              curvature form (symmetric; 1/r I for a sphere)
@@ -138,8 +138,13 @@ class Cylinder(Surface):
     def derivatives(self, u):
         r, c, s = self.radius, np.cos(u[0]), np.sin(u[0])
         z = np.zeros(3)
-        return (np.array([r * c, r * s, u[1]]), np.array([[-r * s, 0.0], [r * c, 0.0], [0.0, 1.0]]),
-                np.array([-r * c, -r * s, 0.0]), z, z)  # fmt: skip
+        return (
+            np.array([r * c, r * s, u[1]]),
+            np.array([[-r * s, 0.0], [r * c, 0.0], [0.0, 1.0]]),
+            np.array([-r * c, -r * s, 0.0]),
+            z,
+            z,
+        )
 
 
 def R_psi(psi: float) -> np.ndarray:
@@ -238,7 +243,11 @@ class Ellipse(Curve):
 
     def derivatives(self, u):
         c, s = np.cos(u), np.sin(u)
-        return np.array([self.a * c, self.b * s]), np.array([-self.a * s, self.b * c]), np.array([-self.a * c, -self.b * s])
+        return (
+            np.array([self.a * c, self.b * s]),
+            np.array([-self.a * s, self.b * c]),
+            np.array([-self.a * c, -self.b * s]),
+        )
 
 
 @dataclass(frozen=True)
@@ -263,7 +272,9 @@ def planar_contact_rates(B: Curve, F: Curve, u_B: float, u_F: float, v_x: float,
     return (-omega - kF * v_x) / (B.metric(u_B) * rel), (omega - kB * v_x) / (F.metric(u_F) * rel)
 
 
-def planar_relative_motion(t_B: np.ndarray, n_B: np.ndarray, c: np.ndarray, body_B, body_F) -> tuple[float, float, float]:
+def planar_relative_motion(
+    t_B: np.ndarray, n_B: np.ndarray, c: np.ndarray, body_B, body_F
+) -> tuple[float, float, float]:
     """(v_x, v_z, omega) of B relative to F at contact point c: along B's
     tangent t_B, along its normal n_B (eq. 34 says 0), and the angular rate.
     body_X = (origin (2), origin velocity (2), angular rate)."""

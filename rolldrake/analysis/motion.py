@@ -7,9 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .constraints import ConstraintMatrices
-from .grasp import Grasp, GraspError
-from .rank import RANK_RTOL, Rank, null_space, numerical_rank
+from rolldrake.analysis.constraints import ConstraintMatrices
+from rolldrake.analysis.grasp import Grasp, GraspError
+from rolldrake.analysis.rank import RANK_RTOL, Rank, null_space, numerical_rank
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: A singular value counts when sigma > RANK_RTOL * sigma_max (docs/assumptions.md).
+#: A singular value counts when sigma > RANK_RTOL * sigma_max (docs/decisions/rank-tolerance.md).
 RANK_RTOL = 1e-9
 
 
@@ -84,7 +84,9 @@ def rank_and_null_space_qr(M: np.ndarray) -> tuple[Rank, np.ndarray]:
     d = np.abs(np.diag(R))
     if d.min() <= QR_TRUST_RTOL * d.max():
         return rank_and_null_space(M)
-    return Rank(rank=rows, sigma_kept=float(d.min()), sigma_dropped=None, tol=float(RANK_RTOL * d.max())), Q[:, rows:].copy()
+    return Rank(rank=rows, sigma_kept=float(d.min()), sigma_dropped=None, tol=float(RANK_RTOL * d.max())), Q[
+        :, rows:
+    ].copy()
 
 
 def numerical_ranks(*matrices: np.ndarray) -> list[Rank]:

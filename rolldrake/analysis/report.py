@@ -7,13 +7,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cones import contact_cones
-from .constraints import ConstraintMatrices, constraint_matrices, object_inertia
-from .forces import Condition3, Condition3Problem, condition_3
-from .grasp import Grasp
-from .lift import section_x
-from .motion import Motion, motion
-from .rank import Rank, numerical_rank, numerical_ranks, rank_and_null_space_qr
+from rolldrake.analysis.cones import contact_cones
+from rolldrake.analysis.constraints import ConstraintMatrices, constraint_matrices, object_inertia
+from rolldrake.analysis.forces import Condition3, Condition3Problem, condition_3
+from rolldrake.analysis.grasp import Grasp
+from rolldrake.analysis.lift import section_x
+from rolldrake.analysis.motion import Motion, motion
+from rolldrake.analysis.rank import Rank, numerical_rank, numerical_ranks, rank_and_null_space_qr
 
 
 @dataclass(frozen=True)
@@ -100,7 +100,9 @@ class Report:
                 "D_O": rank_info(self.rank_D_O),
                 "L": rank_info(self.motion.rank_L),
             },
-            "section_x": section_x(self.grasp, self.motion),  # the Section X push (analysis.lift), Fig. 3(a)-kind grasps only
+            "section_x": section_x(
+                self.grasp, self.motion
+            ),  # the Section X push (analysis.lift), Fig. 3(a)-kind grasps only
         }
 
 

@@ -1,7 +1,7 @@
 """The `rolldrake` command: `analyze` grasps, `track` a trajectory in Drake,
 run the Section IX `experiment` and the Section X `lift`, `validate` the
 theory against Drake, `map` conditions and `sweep` simulations on Dask, draw a
-run's block `diagram`."""
+run's block `diagram`, keep a generated `hand` as an SDF file."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import argparse
 import signal
 import sys
 
-from .errors import EXIT_BAD_INPUT, EXIT_BUG, report_bug  # noqa: F401
+from rolldrake.cli.errors import EXIT_BAD_INPUT, EXIT_BUG, EXIT_INTERRUPTED, answer, report_bug  # noqa: F401
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -22,15 +22,15 @@ class OneLineParser(argparse.ArgumentParser):
 
 
 def main(argv=None) -> int:
-    from ..simulation.stop import StopRequest
+    from rolldrake.simulation.runs.stop import StopRequest
 
     # SIGINT and SIGTERM only counted while Python imports (a signal raised inside pydrake's
     # module initialisation would become an ImportError traceback); answered in one line after
     stop = StopRequest().install()
     try:
-        from .. import __version__
-        from . import analyze, diagram, experiment, lift, sweep, track, validate
-        from . import map as map_cmd
+        from rolldrake import __version__
+        from rolldrake.cli import analyze, diagram, experiment, hand, lift, sweep, track, validate
+        from rolldrake.cli import map as map_cmd
 
         parser = OneLineParser(prog="rolldrake", description=__doc__)
         parser.add_argument("--version", action="version", version=f"rolldrake {__version__}")
@@ -43,6 +43,7 @@ def main(argv=None) -> int:
         map_cmd.register(sub)
         sweep.register(sub)
         diagram.register(sub)
+        hand.register(sub)
         args = parser.parse_args(argv)
     except BaseException:
         stop.restore()
@@ -58,13 +59,7 @@ def main(argv=None) -> int:
         # Ctrl-C is a KeyboardInterrupt for the other commands (answered in one line), also
         # when the process was started with SIGINT ignored (a background job of a script)
         signal.signal(signal.SIGINT, signal.default_int_handler)
-    try:
-        return args.func(args)
-    except KeyboardInterrupt:  # Ctrl-C outside a command's own handling: one line
-        print("interrupted", file=sys.stderr)
-        return 130
-    except Exception as e:  # a bug: its own exit status, the traceback in a file
-        return report_bug(e, args.command)
+    return answer(args)  # bad input, an unwritable --out, Ctrl-C, a bug: one line each
 
 
 if __name__ == "__main__":

@@ -5,9 +5,9 @@ from __future__ import annotations
 import json
 import sys
 
-from ..analysis.grasp import GraspError
-from ..inputs import shown
-from .errors import EXIT_BAD_INPUT, report_bug
+from rolldrake.analysis.grasp import GraspError
+from rolldrake.cli.errors import EXIT_BAD_INPUT, report_bug
+from rolldrake.inputs.safe_yaml import shown
 
 TABLE_COLUMNS = (
     ("size D_B", lambda d: "x".join(map(str, d["size_D_B"]))),
@@ -33,12 +33,15 @@ def format_table(rows: list[dict], label=lambda d: d["file"]) -> str:
     head = ["grasp"] + [c for c, _ in TABLE_COLUMNS]
     body = [[str(label(d))] + [str(f(d)) for _, f in TABLE_COLUMNS] for d in rows]
     widths = [max(len(r[k]) for r in [head] + body) for k in range(len(head))]
-    line = lambda r: "  ".join(x.ljust(w) if k == 0 else x.rjust(w) for k, (x, w) in enumerate(zip(r, widths)))
+
+    def line(r):
+        return "  ".join(x.ljust(w) if k == 0 else x.rjust(w) for k, (x, w) in enumerate(zip(r, widths)))
+
     return "\n".join([line(head), "  ".join("-" * w for w in widths)] + [line(r) for r in body])
 
 
 def cmd_analyze(args) -> int:
-    from ..analysis import analyze, load_grasp
+    from rolldrake.analysis import analyze, load_grasp
 
     status, rows, pushes = 0, [], []
     for path in args.files:
@@ -70,11 +73,15 @@ def cmd_analyze(args) -> int:
 
 def format_push(f: str, x: dict) -> str:
     h = ", ".join(f"{k} {v:+.3g} m" for k, v in x["finger_contact_height"].items())
-    v = ", ".join(f"{k} y-dot {o['y']:+.3f} m/s, phi-dot {o['phi']:+.2f} rad/s" for k, o in x["object_velocity"].items())
+    v = ", ".join(
+        f"{k} y-dot {o['y']:+.3f} m/s, phi-dot {o['phi']:+.2f} rad/s" for k, o in x["object_velocity"].items()
+    )
     rule = "below: lift" if x["rule_lifts"] else "not all below: no lift"
     eq6 = "lift" if x["eq6_lifts"] else "no lift"
-    return (f"{f}: Section X (Fig. 3(a) kind): finger contacts vs the objects' contact line: {h} (rule: {rule}); "
-            f"horizontal inward push 1 m/s, eq. 6: {v} ({eq6})")
+    return (
+        f"{f}: Section X (Fig. 3(a) kind): finger contacts vs the objects' contact line: {h} (rule: {rule}); "
+        f"horizontal inward push 1 m/s, eq. 6: {v} ({eq6})"
+    )
 
 
 def register(sub) -> None:

@@ -4,43 +4,42 @@ from __future__ import annotations
 
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
-from ..analysis.grasp import GraspError
-from . import EXIT_BAD_INPUT
+from rolldrake.cli.errors import writing
+from rolldrake.inputs.errors import InputError
 
 
 def register(sub) -> None:
-    from ..simulation.diagrams import RUN_NAMES
+    from rolldrake.simulation.diagrams import RUN_NAMES
 
-    d = sub.add_parser("diagram", help="write a run's block diagram as .dot, .svg and .json (its systems and connections)")
+    d = sub.add_parser(
+        "diagram", help="write a run's block diagram as .dot, .svg and .json (its systems and connections)"
+    )
     d.add_argument("--run", default="track", help=f"which run: {', '.join(RUN_NAMES)} (default: track)")
     d.add_argument("--scenario", help="the run's scenario file (default: the run's own)")
     d.add_argument("--grasp", help="grasp YAML instead of the scenario's (track)")
-    d.add_argument("--full", action="store_true", help="Drake's complete Graphviz dump (every port) instead, as RUN_full.dot/.svg")
+    d.add_argument(
+        "--full", action="store_true", help="Drake's complete Graphviz dump (every port) instead, as RUN_full.dot/.svg"
+    )
     d.add_argument("--out", default="diagrams", help="output directory (default: diagrams)")
     d.set_defaults(func=cmd_diagram)
 
 
 def cmd_diagram(args) -> int:
-    from ..simulation.diagrams import RUN_NAMES, compact_dot, full_dot, run_diagram, structure, structure_json
-    from ..simulation.scenario import ScenarioError
+    from rolldrake.simulation.diagrams import RUN_NAMES, run_diagram
+    from rolldrake.simulation.outputs.block_diagram import compact_dot, full_dot, structure, structure_json
+    from rolldrake.simulation.scenario import ScenarioError
 
-    try:
-        if args.run not in RUN_NAMES:
-            raise ScenarioError(f"--run {args.run}: unknown run (valid: {', '.join(RUN_NAMES)})")
-        if args.run == "track":  # every input checked before anything is built (issue 8)
-            from .track import check_track_inputs
+    if args.run not in RUN_NAMES:
+        raise ScenarioError(f"--run {args.run}: unknown run (valid: {', '.join(RUN_NAMES)})")
+    if args.run == "track":  # every input checked before anything is built (docs/decisions/input-limits.md)
+        from rolldrake.cli.track import check_track_inputs
 
-            check_track_inputs(args.scenario, args.grasp)
-        diagram = run_diagram(args.run, args.scenario, args.grasp)
-    except (ScenarioError, GraspError, ValueError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        check_track_inputs(args.scenario, args.grasp)
+    diagram = run_diagram(args.run, args.scenario, args.grasp)
     if shutil.which("dot") is None:
-        print("error: Graphviz `dot` not found (scripts/setup installs graphviz)", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        raise InputError("Graphviz `dot` not found (scripts/setup installs graphviz)")
     out = Path(args.out)
     files = {}
     if args.full:
@@ -51,14 +50,13 @@ def cmd_diagram(args) -> int:
         st = structure(diagram)
         files[f"{stem}.dot"] = compact_dot(st, f"rolldrake {args.run}: {st.name}")
         files[f"{stem}.json"] = structure_json(st)
-    svg = subprocess.run(["dot", "-Tsvg"], input=files[f"{stem}.dot"], capture_output=True, text=True, check=True).stdout
+    svg = subprocess.run(
+        ["dot", "-Tsvg"], input=files[f"{stem}.dot"], capture_output=True, text=True, check=True
+    ).stdout
     files[f"{stem}.svg"] = svg
-    try:
+    with writing(args.out, "write the diagram"):
         out.mkdir(parents=True, exist_ok=True)
         for name, text in files.items():
             (out / name).write_text(text, encoding="utf-8")
-    except OSError as e:
-        print(f"error: {args.out}: cannot write the diagram ({e.strerror})", file=sys.stderr)
-        return EXIT_BAD_INPUT
     print(f"wrote {', '.join(str(out / n) for n in files)}")
     return 0

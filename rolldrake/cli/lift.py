@@ -6,31 +6,45 @@ import math
 import sys
 from pathlib import Path
 
-from ..analysis.grasp import GraspError
-from . import EXIT_BAD_INPUT
-
-EXIT_INTERRUPTED = 130
+from rolldrake.cli.errors import EXIT_INTERRUPTED, writing
+from rolldrake.cli.runs import keep_meshcat_open, simulate_and_write
 
 
 def register(sub) -> None:
-    p = sub.add_parser("lift", help="Section X: lift two cylinders from a table by constant finger torques (--sweep: the rule tested)")
+    p = sub.add_parser(
+        "lift", help="Section X: lift two cylinders from a table by constant finger torques (--sweep: the rule tested)"
+    )
     p.add_argument("--scenario", help="lift scenario YAML (default: models/scenarios/lift.yaml)")
-    p.add_argument("--contact", choices=("point", "hydroelastic"), help="contact model (default: the scenario's, point)")
+    p.add_argument(
+        "--contact", choices=("point", "hydroelastic"), help="contact model (default: the scenario's, point)"
+    )
     p.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's; 1 s per sweep cell)")
     p.add_argument("--out", help="output directory (default: out/lift, or out/lift_sweep with --sweep)")
     p.add_argument("--meshcat", action="store_true", help="keep the Meshcat server open after the run")
     p.add_argument("--sweep", action="store_true", help="run the grid of contact angles x frictions x torque levels")
-    p.add_argument("--scheduler", metavar="ADDRESS", help="with --sweep: a running Dask scheduler (tcp://HOST:PORT); default a local cluster")
-    p.add_argument("--workers", type=int, default=2, help="with --sweep: worker processes of the local cluster (default 2)")
-    p.add_argument("--angles", help="with --sweep: comma-separated contact angles on the left disc [deg] (default 150..230)")
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="with --sweep: a running Dask scheduler (tcp://HOST:PORT); default a local cluster",
+    )
+    p.add_argument(
+        "--workers", type=int, default=2, help="with --sweep: worker processes of the local cluster (default 2)"
+    )
+    p.add_argument(
+        "--angles", help="with --sweep: comma-separated contact angles on the left disc [deg] (default 150..230)"
+    )
     p.add_argument("--frictions", help="with --sweep: comma-separated friction coefficients (default 0.2,0.4,0.8,1.2)")
-    p.add_argument("--forces", help="with --sweep: comma-separated push forces [N] the torques exert at the start (default 2.5,5,10)")
+    p.add_argument(
+        "--forces",
+        help="with --sweep: comma-separated push forces [N] the torques exert at the start (default 2.5,5,10)",
+    )
     p.set_defaults(func=cmd_lift)
 
 
 def make_lift_diagram(scenario: str | None = None, contact: str | None = None, meshcat=None):
     """The lift diagram of a scenario file (for `rolldrake diagram --run lift`)."""
-    from ..simulation.lift import load_lift_scenario, make_lift_diagram as make
+    from rolldrake.simulation.runs.lift import load_lift_scenario
+    from rolldrake.simulation.runs.lift import make_lift_diagram as make
 
     sc = load_lift_scenario(scenario)
     if contact:
@@ -44,12 +58,12 @@ def _contact_model(name: str) -> str:
 
 
 def _numbers(text: str | None, flag: str, default, positive: bool = True) -> tuple:
-    from ..simulation.scenario import ScenarioError
+    from rolldrake.simulation.scenario import ScenarioError
 
     if text is None:
         return tuple(default)
     try:
-        vals = tuple(float(x) for x in text.split(",") if x.strip())
+        vals = tuple(float(x) for x in text.split(","))  # an empty entry ('150,,230') is an error too
     except ValueError:
         raise ScenarioError(f"{flag}: expected comma-separated numbers, got {text!r}") from None
     if not vals or not all(math.isfinite(v) and (v > 0 or not positive) for v in vals):
@@ -58,33 +72,31 @@ def _numbers(text: str | None, flag: str, default, positive: bool = True) -> tup
 
 
 def cmd_lift(args) -> int:
-    from ..simulation.scenario import ScenarioError
-    from ..simulation.tracking import clear_outputs
+    from rolldrake.simulation.runs.lift import OUTPUT_FILES
+    from rolldrake.simulation.runs.output import clear_outputs
+    from rolldrake.simulation.scenario import ScenarioError, check_flag
 
-    try:
+    with writing(args.out or ("out/lift_sweep" if args.sweep else "out/lift")):  # Ctrl-C: cli.errors.answer
         if not args.sweep:  # an earlier run's outputs go first, also when the inputs are then refused
-            clear_outputs(Path(args.out or "out/lift"), ("log.npz", "summary.json", "lift.png", "replay.html"))
-        if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
-            raise ScenarioError(f"--duration: must be positive, got {args.duration}")
+            clear_outputs(Path(args.out or "out/lift"), OUTPUT_FILES)
         if args.workers < 1:
             raise ScenarioError(f"--workers: must be at least 1, got {args.workers}")
         if not args.sweep and (args.scheduler or args.angles or args.frictions or args.forces):
             raise ScenarioError("--scheduler, --angles, --frictions and --forces go with --sweep")
+        if args.duration is not None:  # the lift's and the sweep cells' duration, in the table's range
+            check_flag("--duration", "duration", args.duration)
         return _sweep(args) if args.sweep else _lift(args)
-    except (ScenarioError, GraspError, ValueError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except OSError as e:
-        print(f"error: {args.out}: cannot write the outputs ({e.strerror})", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
 
 
 def _lift(args) -> int:
-    from ..simulation.builders import make_meshcat
-    from ..simulation.lift import lift_start, lift_verdict, load_lift_scenario, make_lift_diagram as make, simulate_lift, write_lift_outputs
+    from rolldrake.simulation.runs.lift import (
+        lift_start,
+        lift_verdict,
+        load_lift_scenario,
+        simulate_lift,
+        write_lift_outputs,
+    )
+    from rolldrake.simulation.runs.lift import make_lift_diagram as make
 
     out = Path(args.out or "out/lift")
     sc = load_lift_scenario(args.scenario)
@@ -93,16 +105,11 @@ def _lift(args) -> int:
     if args.duration is not None:
         sc.duration = args.duration
     lift_start(sc)  # bad grasps and finger geometry fail here, before Meshcat starts
-    meshcat = make_meshcat(live=args.meshcat)
-    if args.meshcat:
-        print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
-    stop = getattr(args, "stop", None)
-    ls = make(sc, meshcat, stop=stop)
-    result = simulate_lift(ls, sc)
-    write_lift_outputs(ls, sc, result, out, meshcat)
+    result, written = simulate_and_write(args, sc, out, make, simulate_lift, write_lift_outputs)
     s = result.summary
-    if stop:  # one line, the outputs up to then
-        print(f"{result.failure or f'interrupted by {stop.name}'}: wrote {out}/log.npz, summary.json, lift.png, replay.html", file=sys.stderr)
+    stop = getattr(args, "stop", None)
+    if stop:  # during the run or while writing its outputs: one line, the outputs up to then
+        print(f"{result.failure or f'interrupted by {stop.name}'}: wrote {out}/{', '.join(written)}", file=sys.stderr)
         return stop.exit_status
     rise = ", ".join(f"{k} {v:+.2f} R" for k, v in s.get("rise_in_radii", {}).items())
     rot = ", ".join(f"{k} {v:+.2f} rad" for k, v in s.get("rotation", {}).items())
@@ -111,21 +118,24 @@ def _lift(args) -> int:
     sp = ", ".join(f"{k} {v * 1e3:.3f} mm/s" for k, v in s.get("max_speed_last_window", {}).items())
     eq6 = s.get("eq6_check") or {}
     e6 = f", eq. 6 vs simulation {eq6['relative_error'] * 100:.1f} %" if "relative_error" in eq6 else ""
-    print(f"final speeds {sp}, max slip {s.get('max_slip_speed', float('nan')):.3g} m/s, torques constant (max change {s.get('torque_max_change', 0):.1g}){e6}; "
-          f"wrote {out}/log.npz, summary.json, lift.png, replay.html")  # fmt: skip
+    print(
+        f"final speeds {sp}, max slip {s.get('max_slip_speed', float('nan')):.3g} m/s, torques constant (max change "
+        f"{s.get('torque_max_change', 0):.1g}){e6}; "
+        f"wrote {out}/log.npz, summary.json, lift.png, replay.html"
+    )
     why = lift_verdict(s)
     if why:
         print(f"FAILED: {why} (logs are in {out})", file=sys.stderr)
         return 1
     print("lifted: both cylinders off the table, at rest, enveloped by the links")
-    if args.meshcat and sys.stdin.isatty():
-        input("Meshcat is open (replay with its Animation controls); press Enter to quit. ")
+    keep_meshcat_open(args)
     return 0
 
 
 def _sweep(args) -> int:
-    from ..simulation import lift_sweep as ls_
-    from ..simulation.lift import lift_start, load_lift_scenario
+    from rolldrake.grids import lift_sweep as ls_
+    from rolldrake.simulation.runs.lift import lift_start, load_lift_scenario
+    from rolldrake.simulation.scenario import ScenarioError
 
     out = Path(args.out or "out/lift_sweep")
     lift_start(load_lift_scenario(args.scenario))  # bad scenarios fail here, once, not in every cell
@@ -139,24 +149,44 @@ def _sweep(args) -> int:
     )
     for a in (c["alpha_deg"] for c in cells):
         if not 90.0 < a < 270.0:
-            raise ValueError(f"--angles: {a:g} deg is not on the outer side of the left disc (90 < alpha < 270)")
+            raise ScenarioError(f"--angles: {a:g} deg is not on the outer side of the left disc (90 < alpha < 270)")
     import time
 
     wall0 = time.perf_counter()
     rows = ls_.run_cells(cells, args.scheduler, args.workers, progress=sys.stderr.isatty())
     wall = time.perf_counter() - wall0
+    not_run = sum(1 for r in rows if r.get("failure") == "interrupted")
     out.mkdir(parents=True, exist_ok=True)
     ls_.write_csv(rows, out / "sweep.csv")
     agree = ls_.agreement(rows)
-    summary = {"cells": len(rows), "wall_time": wall, "scheduler": args.scheduler or f"LocalCluster({args.workers} workers)",
-               "grid": {"alpha_deg": sorted({c["alpha_deg"] for c in cells}), "friction": sorted({c["friction"] for c in cells}),
-                        "push_force": sorted({c["push_force"] for c in cells}), "duration": cells[0]["duration"], "contact_model": cells[0]["contact_model"]},
-               "lifted_means": "both discs >= lift_threshold radii up, off the table and slower than rest_speed over the last rest_window s (the scenario's)",
-               "agreement": agree}  # fmt: skip
+    summary = {
+        "cells": len(rows),
+        "wall_time": wall,
+        "scheduler": args.scheduler or f"LocalCluster({args.workers} workers)",
+        "grid": {
+            "alpha_deg": sorted({c["alpha_deg"] for c in cells}),
+            "friction": sorted({c["friction"] for c in cells}),
+            "push_force": sorted({c["push_force"] for c in cells}),
+            "duration": cells[0]["duration"],
+            "contact_model": cells[0]["contact_model"],
+        },
+        "lifted_means": "both discs >= lift_threshold radii up, off the table and slower than rest_speed over the last "
+        "rest_window s (the scenario's)",
+        "agreement": agree,
+        "interrupted": bool(not_run),
+    }
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     ls_.plot_sweep(rows, out / "sweep.png")
+    if not_run:
+        print(f"interrupted: {out / 'sweep.csv'} holds the {len(rows) - not_run} cells done", file=sys.stderr)
+        return EXIT_INTERRUPTED
     a = agree
-    print(f"{len(rows)} cells in {wall:.1f} s: rule and runs agree in {a['agreement'] * 100:.0f} % of {a['cells_run']} cells run "
-          f"({a['infeasible_starts']} infeasible starts); rule said lift: {a['rule_lift_and_lifted']} lifted, {a['rule_lift_not_lifted']} not; "
-          f"rule said no lift: {a['rule_no_lift_not_lifted']} not lifted, {a['rule_no_lift_but_lifted']} lifted; wrote {out}/sweep.csv, sweep.png, summary.json")  # fmt: skip
+    print(
+        f"{len(rows)} cells in {wall:.1f} s: rule and runs agree in {a['agreement'] * 100:.0f} % of {a['cells_run']} "
+        "cells run "
+        f"({a['infeasible_starts']} infeasible starts); rule said lift: {a['rule_lift_and_lifted']} lifted, "
+        f"{a['rule_lift_not_lifted']} not; "
+        f"rule said no lift: {a['rule_no_lift_not_lifted']} not lifted, {a['rule_no_lift_but_lifted']} lifted; wrote "
+        f"{out}/sweep.csv, sweep.png, summary.json"
+    )
     return 0

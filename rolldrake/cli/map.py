@@ -5,14 +5,18 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from . import EXIT_BAD_INPUT
-
-EXIT_INTERRUPTED = 130
+from rolldrake.cli.errors import EXIT_INTERRUPTED, writing
 
 
 def add_cluster_arguments(p) -> None:
-    p.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://HOST:8786 (default: a local cluster)")
-    p.add_argument("--workers", type=int, metavar="N", help="worker processes of the local cluster (default: one per core)")
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="a running Dask scheduler, e.g. tcp://HOST:8786 (default: a local cluster)",
+    )
+    p.add_argument(
+        "--workers", type=int, metavar="N", help="worker processes of the local cluster (default: one per core)"
+    )
 
 
 def register(sub) -> None:
@@ -25,7 +29,7 @@ def register(sub) -> None:
 
 
 def check_workers(args) -> None:
-    from ..maps import SpecError
+    from rolldrake.grids.spec import SpecError
 
     if args.workers is not None and args.workers < 1:
         raise SpecError(f"--workers: must be at least 1, got {args.workers}")
@@ -34,29 +38,21 @@ def check_workers(args) -> None:
 
 
 def cmd_map(args) -> int:
-    from ..cluster import ClusterError
-    from ..maps import SpecError, load_map_spec, run_map, summarize_map, write_map
+    from rolldrake.grids.maps import load_map_spec, run_map, summarize_map, write_map
 
     out = Path(args.out)
-    try:
+    with writing(args.out):  # bad specs (SpecError), clusters (ClusterError), Ctrl-C: cli.errors.answer
         check_workers(args)
         spec = load_map_spec(args.spec)
         out.mkdir(parents=True, exist_ok=True)
         run = run_map(spec, args.scheduler, args.workers)  # Ctrl-C: the chunks done are written below
         names = write_map(run, out, plot=not args.no_plot and not run.interrupted)
-    except (SpecError, ClusterError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except OSError as e:
-        print(f"error: {args.out}: cannot write the outputs ({e.strerror})", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:  # while the cluster starts or the outputs are written (a running grid keeps its cells)
-        print("interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
     s = summarize_map(run)
-    print(f"{s['cells_done']}/{s['cells']} cells in {s['wall_time']:.1f} s on {s['workers']} workers: "
-          f"Condition 3 in {s['condition_3']}, all three in {s['all_conditions']}, invalid {s['invalid']}; "
-          f"wrote {', '.join(str(out / n) for n in names)}")  # fmt: skip
+    print(
+        f"{s['cells_done']}/{s['cells']} cells in {s['wall_time']:.1f} s on {s['workers']} workers: "
+        f"Condition 3 in {s['condition_3']}, all three in {s['all_conditions']}, invalid {s['invalid']}; "
+        f"wrote {', '.join(str(out / n) for n in names)}"
+    )
     if run.interrupted:
         print(f"interrupted: {out / 'map.csv'} holds the {s['cells_done']} cells done", file=sys.stderr)
         return EXIT_INTERRUPTED

@@ -1,0 +1,66 @@
+"""`rolldrake hand`: keep the hand `track` would generate for a grasp, as an
+SDF file (`track --hand` reads it back) and a drawing."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from rolldrake.analysis.grasp import GraspError
+from rolldrake.cli.errors import writing
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "hand",
+        help="write the hand `track --grasp GRASP` would generate as DIR/hand.sdf (for `track --hand`) and "
+        "DIR/hand.png",
+    )
+    p.add_argument("grasp", metavar="GRASP", help="planar grasp YAML (e.g. models/grasps/fig3c.yaml)")
+    p.add_argument("--joints", type=int, help="joints per finger (default 2, as `track --joints`)")
+    p.add_argument("--out", default="out/hand", help="output directory (default: out/hand)")
+    p.set_defaults(func=cmd_hand)
+
+
+def cmd_hand(args) -> int:
+    from rolldrake.inputs.typed import field_name
+    from rolldrake.simulation.outputs.hand_plot import save_hand_png
+    from rolldrake.simulation.plant.generated_hand import design_hand
+    from rolldrake.simulation.plant.hand import HandError
+    from rolldrake.simulation.plant.hand_file import hand_sdf
+    from rolldrake.simulation.runs.builders import load_run_grasp
+    from rolldrake.simulation.runs.output import write_atomic, write_text
+    from rolldrake.simulation.scenario import Scenario, ScenarioError, check_flag
+
+    sc = Scenario(grasp=args.grasp)  # the scenario of `track --grasp GRASP [--joints N]`
+    sc.source = "<command line>"
+    sc.flags = {"grasp": "GRASP"}
+    if args.joints is not None:
+        check_flag("--joints", "generated_hand.joints", args.joints)
+        sc.generated_hand.joints = args.joints
+    try:
+        grasp = load_run_grasp(sc, force=True)[0]  # planar, Condition 2 (a hand for `track --force` too)
+    except GraspError as e:
+        raise ScenarioError(f"{field_name(sc, 'grasp')}: {e}") from None
+    gen = sc.generated_hand
+    try:
+        designs = design_hand(grasp, gen)
+        text = hand_sdf(
+            designs,
+            grasp,
+            gen,
+            sc.contact,
+            note=f"The hand `rolldrake track --grasp {args.grasp} --joints {gen.joints}` generates, written by "
+            f"`rolldrake hand {args.grasp} --joints {gen.joints}`: {len(designs)} fingers of {gen.joints} joints, "
+            f"links {gen.link_ratio:g} and pads {gen.pad_ratio:g} x the radius, {gen.link_mass:g} kg each; the "
+            "nominal posture is the middle of the joint limits.",
+        )
+    except HandError as e:
+        raise ScenarioError(f"{args.grasp}: generated_hand: {e}") from None
+    out = Path(args.out)
+    title = f"{grasp.source}: {gen.joints}-joint fingers at the nominal posture (x: finger contacts)"
+    with writing(args.out):
+        out.mkdir(parents=True, exist_ok=True)
+        write_text(out / "hand.sdf", text)
+        write_atomic(out / "hand.png", lambda p: save_hand_png(p, grasp, designs, title))
+    print(f"wrote {out / 'hand.sdf'}, {out / 'hand.png'} ({len(designs)} fingers, {gen.joints} joints each)")
+    return 0

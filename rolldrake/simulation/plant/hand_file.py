@@ -1,0 +1,166 @@
+"""A generated hand kept as an SDF file (`rolldrake hand`): the fingers of
+`generated_hand.design_hand` written with the numbers `add_generated_hand`
+gives the plant, so that the plant parsed from the file is the same
+multibody system (same bodies, joints and actuators in the same order, same
+inertias, joint limits, pad geometry and proximity properties).
+
+Each finger is a nested model `hand::<finger>` whose first joint's parent is
+the world (a link `base` welded to it carries only the base's visual); link
+k's pose at zero joint angles is written relative to link k-1 (the joint at
+link k-1's tip), the mirrored pad's joint sits at the pad's far end turned
+by pi. The nominal posture is the middle of the joint limits
+(docs/decisions/hands-and-physical-numbers.md), nominal +- LIMIT_SPAN as in
+the generated hand (SDF 1.9 has no default joint angle; a run starts from
+the pad-tangent posture nearest the nominal one, `initial.py`). Only
+the pads collide and no collision filter group is needed (the generated hand
+has none; Drake filters the bodies a joint connects in both).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.multibody.tree import SpatialInertia
+
+from rolldrake.analysis.grasp import Grasp
+from rolldrake.simulation.plant.generated_hand import (
+    LIMIT_SPAN,
+    LINK_COLOR,
+    LINK_WIDTH,
+    PAD_COLOR,
+    PAD_DEPTH,
+    PAD_WIDTH,
+    FingerDesign,
+    GeneratedHand,
+)
+from rolldrake.simulation.plant.hand import HandError
+from rolldrake.simulation.plant.objects import ContactParameters, combined_friction, object_friction, pad_friction_for
+
+
+def num(x: float) -> str:
+    """A float written so that it reads back as the same double."""
+    return repr(float(x))
+
+
+def _pose(x=0.0, y=0.0, yaw=0.0, relative_to: str | None = None) -> str:
+    rel = f' relative_to="{relative_to}"' if relative_to else ""
+    return f"<pose{rel}>{num(x)} {num(y)} 0 0 0 {num(yaw)}</pose>"
+
+
+def _box(size) -> str:
+    return f"<geometry><box><size>{' '.join(num(s) for s in size)}</size></box></geometry>"
+
+
+def _color(rgba) -> str:
+    return f"<material><diffuse>{' '.join(num(c) for c in rgba)}</diffuse></material>"
+
+
+def _inertial(mass: float, size, centre) -> list[str]:
+    """The box inertia `add_generated_hand` gives a link (about its centre)."""
+    M = SpatialInertia.SolidBoxWithMass(mass, *size)
+    I_ = M.CalcRotationalInertia().CopyToFullMatrix3()
+    return [
+        "<inertial>",
+        f"  {_pose(*centre)}",
+        f"  <mass>{num(mass)}</mass>",
+        f"  <inertia><ixx>{num(I_[0, 0])}</ixx><iyy>{num(I_[1, 1])}</iyy><izz>{num(I_[2, 2])}</izz>"
+        "<ixy>0</ixy><ixz>0</ixz><iyz>0</iyz></inertia>",
+        "</inertial>",
+    ]
+
+
+def _proximity(contact: ContactParameters, mu: float) -> list[str]:
+    """`objects.proximity(contact, mu)` (rigid hydroelastic) in Drake's SDF tags."""
+    return [
+        "<drake:proximity_properties>",
+        f"  <drake:mu_dynamic>{num(mu)}</drake:mu_dynamic>",
+        f"  <drake:mu_static>{num(mu)}</drake:mu_static>",
+        f"  <drake:point_contact_stiffness>{num(contact.point_stiffness)}</drake:point_contact_stiffness>",
+        f"  <drake:hunt_crossley_dissipation>{num(contact.hunt_crossley_dissipation)}"
+        "</drake:hunt_crossley_dissipation>",
+        "  <drake:rigid_hydroelastic/>",
+        "</drake:proximity_properties>",
+    ]
+
+
+def finger_sdf(d: FingerDesign, mu_pad: float, gen: GeneratedHand, contact: ContactParameters) -> list[str]:
+    """The nested model of one finger (lines, unindented)."""
+    s, L = len(d.q), d.length
+    depth = 0.2 * L
+    lines = [
+        f'<model name="{d.name}">',
+        '  <link name="base">',  # welded to the world: the generated hand's base cylinder (visual only)
+        f"    {_pose(d.o[0][0], d.o[0][1])}",
+        '    <visual name="base_visual">',
+        f"      <geometry><cylinder><radius>{num(0.12 * L)}</radius><length>{num(0.3 * L)}</length></cylinder>"
+        "</geometry>",
+        f"      {_color([0.3, 0.3, 0.3, 1.0])}",
+        "    </visual>",
+        "  </link>",
+        '  <joint name="base_weld" type="fixed"><parent>world</parent><child>base</child></joint>',
+    ]
+    for k in range(s):
+        distal = k == s - 1
+        Lk = d.pad_length if distal else L
+        w = PAD_WIDTH * L if distal else LINK_WIDTH * L
+        centre = (Lk / 2, -w / 2 if distal else 0.0)
+        body = [f'<link name="link{k + 1}">']
+        if k == 0:  # joint 1 at the base frame, at zero joint angle
+            body.append("  " + _pose(d.o[0][0], d.o[0][1], d.a[0] - d.q[0]))
+        elif distal and d.mirror:  # the joint frame is the pad's far end turned by pi
+            body.append("  " + _pose(L + Lk, 0.0, -np.pi, relative_to=f"link{k}"))
+        else:
+            body.append("  " + _pose(L, 0.0, 0.0, relative_to=f"link{k}"))
+        body += ["  " + line for line in _inertial(gen.link_mass, (Lk, w, depth), centre)]
+        name, vis = ("pad_visual", (Lk, w, 1.5 * depth)) if distal else (f"link{k + 1}_visual", (L, w, depth))
+        body += [
+            f'  <visual name="{name}">',
+            f"    {_pose(*centre)}",
+            f"    {_box(vis)}",
+            f"    {_color(PAD_COLOR if distal else LINK_COLOR)}",
+            "  </visual>",
+        ]
+        if distal:
+            body += [
+                '  <collision name="pad">',
+                f"    {_pose(Lk / 2, -PAD_DEPTH * L / 2)}",
+                f"    {_box((Lk, PAD_DEPTH * L, 1.5 * depth))}",
+                *("    " + line for line in _proximity(contact, mu_pad)),
+                "  </collision>",
+            ]
+        body.append("</link>")
+        joint_pose = [f"  {_pose(Lk, 0.0, np.pi)}"] if distal and d.mirror else []
+        lo, hi = d.q[k] - LIMIT_SPAN, d.q[k] + LIMIT_SPAN
+        body += [
+            f'<joint name="j{k + 1}" type="revolute">',
+            *joint_pose,
+            f"  <parent>{'world' if k == 0 else f'link{k}'}</parent>",
+            f"  <child>link{k + 1}</child>",
+            f"  <axis><xyz>0 0 1</xyz><limit><lower>{num(lo)}</lower><upper>{num(hi)}</upper></limit></axis>",
+            "</joint>",
+        ]
+        lines += ["  " + line for line in body]
+    lines.append("</model>")
+    return lines
+
+
+def hand_sdf(
+    designs: list[FingerDesign], grasp: Grasp, gen: GeneratedHand, contact: ContactParameters, note: str = ""
+) -> str:
+    """The SDF text of the generated hand `designs` (from `design_hand(grasp,
+    gen)`), pads with the friction combining with the objects' to the grasp's.
+    Raises HandError as `add_generated_hand` does when that friction cannot be reached."""
+    mu_o = object_friction(grasp)
+    body = []
+    for d, fc in zip(designs, grasp.finger_contacts):
+        mu_pad = pad_friction_for(fc.friction, mu_o)
+        if not (mu_pad > 0 and np.isclose(combined_friction(mu_pad, mu_o), fc.friction)):
+            raise HandError(
+                f"finger {d.name}: friction {fc.friction} cannot be reached with objects of friction {mu_o} (needs < "
+                f"{2 * mu_o:g})"
+            )
+        body += ["    " + line for line in finger_sdf(d, mu_pad, gen, contact)]
+    comment = " ".join(note.replace("--", "-").split())
+    head = ['<?xml version="1.0"?>']
+    if comment:
+        head.append(f"<!-- {comment} -->")
+    return "\n".join([*head, '<sdf version="1.9">', '  <model name="hand">', *body, "  </model>", "</sdf>", ""])

@@ -1,0 +1,138 @@
+"""The condition_1 and condition_3 topics: Table I's grasps in Drake against
+the rigid model's verdicts (`rolldrake.analysis.rigid`). Condition 1: (b)
+against (c) with the fingers locked (`condition_1_rows`); Condition 3: (a)
+against (c) commanded to drop an object (`condition_3_rows`)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from rolldrake.analysis.rigid import kernel_acceleration, min_normal_force_needed, need_text
+from rolldrake.simulation.scenario import Move, Scenario
+from rolldrake.simulation.validation.forces import FORCE_ABS_TOL, FORCE_REL_TOL
+from rolldrake.simulation.validation.rows import Row, outcome_row, value_row
+from rolldrake.simulation.validation.runs import locked_run, run
+
+#: Condition 1 tolerance on the accelerations [fraction of g]: the compliant
+#: contacts let the discs sag and ring while the squeeze settles
+LOCK_TOL = 0.05
+
+#: the finding attached to a failing hydroelastic row of the condition_1 topic
+HYDRO_ROLLING = (
+    "hydroelastic patches resist rolling (their centroids lead the geometric contact points, see contact_kinematics): "
+    "the discs roll down the locked pads slower than the rigid model's 2/3 g"
+)
+
+
+def condition_1_rows(duration: float, models=("point",)) -> tuple[list[Row], dict]:
+    """Table I (b) fails Condition 1: with the fingers held still both discs
+    still descend, rolling on the pads and on each other, with the
+    acceleration the rigid model gives along Ker [D_LB; D_O]; (c) passes:
+    the same test leaves its discs in place."""
+    rows, curves = [], {}
+    g = 9.81
+    for name, model in ((n, m) for m in models for n in ("fig3b", "fig3c")):
+        r, accel = locked_run(name, duration, model)
+        pred, K = kernel_acceleration(r.ts.grasp, r.sc.gravity)
+        model = r.sc.plant.contact_model
+        title = f"{name} (Condition 1 {'fails' if K.shape[1] else 'holds'}, dim Ker = {K.shape[1]}): fingers locked"
+        moves = float(np.max(np.abs(accel[1::3])) > 2 * LOCK_TOL * g)
+        rows.append(
+            outcome_row(
+                "condition_1",
+                f"{title}, the discs move (1) or stay (0)",
+                predicted=K.shape[1] > 0,
+                measured=moves,
+                contact_model=model,
+                note=f"largest fitted |y-ddot| {np.max(np.abs(accel[1::3])):.3g} m/s^2 "
+                f"(moving: above {2 * LOCK_TOL * g:.3g}); {r.failure or 'no failure'}",
+            )
+        )
+        for i, o in enumerate(r.ts.grasp.objects):
+            row = value_row(
+                "condition_1",
+                f"{title}, {o.name}.y-ddot",
+                pred[3 * i + 1],
+                accel[3 * i + 1],
+                tolerance=LOCK_TOL * g,
+                unit="m/s^2",
+                contact_model=model,
+                note=r.failure or f"fitted over {r.log['t'][-1]:.2f} s; rigid model along Ker [D_LB; D_O]",
+            )
+            if not row.passed and model != "point" and K.shape[1] and r.failure is None:
+                row = replace(row, finding=HYDRO_ROLLING)
+            rows.append(row)
+        curves[name if model == "point" else f"{name} {model}"] = (r.log["t"], r.log["p_B"][:, :, 1])
+    return rows, curves
+
+
+#: the commanded moves: left.y falls over [C3_START, C3_START + C3_T] along a
+#: minimum-jerk profile (peak acceleration 5.77 delta / T^2) peaking at these
+#: fractions of g downwards: (a) can follow the first, not the second
+C3_START, C3_T, C3_PEAKS = 0.1, 0.1, (0.3, 1.0)
+
+
+def condition_3_rows(duration: float, models=("point",)) -> tuple[list[Row], dict]:
+    """Table I (a) fails Condition 3, (c) passes it: both (generated hands,
+    gravity on, the squeeze QP at every control step) are commanded left.y
+    down with a minimum-jerk peak of C3_PEAKS g. The rigid model predicts
+    whether some contact force inside the cones produces the move's peak
+    accelerations (the smallest normal force it can keep; -inf: a contact
+    would have to pull); the run shows whether it ends without a failure
+    (contact lost, slip, ...)."""
+    from rolldrake.simulation.runs.builders import minimum_jerk_moves
+
+    rows, curves = [], {}
+    for name, model, peak_g in ((n, m, p) for m in models for n in ("fig3a", "fig3c") for p in C3_PEAKS):
+        delta = -peak_g * 9.81 * C3_T**2 / 5.7735
+        sc = Scenario(
+            grasp=f"package://rolldrake/grasps/{name}.yaml", moves=[Move("left.y", delta, C3_START, C3_START + C3_T)]
+        )
+        sc.plant.contact_model = model
+        sc.duration, sc.log_period = duration, 0.004
+        sc.control_period = sc.internal_force.period = 0.004  # eq. 25 at 250 Hz, the squeeze at every control step
+        r = run(sc, force=True)
+        zeta = r.ts.zeta
+        iy = zeta.index("left.y")
+        traj = minimum_jerk_moves(np.zeros(len(zeta)), zeta, sc.moves, sc.duration)
+        acc = np.array([traj.EvalDerivative(t, 2)[:, 0] for t in np.linspace(C3_START, C3_START + C3_T, 101)])
+        need = min(
+            min_normal_force_needed(r.ts.grasp, acc[k], r.sc.gravity)
+            for k in (int(np.argmin(acc[:, iy])), int(np.argmax(acc[:, iy])))
+        )
+        window = (r.log["t"] >= C3_START) & (r.log["t"] <= C3_START + C3_T + 0.05)
+        fmin = float(np.min(r.log["f_normal"][window])) if window.any() else 0.0
+        kept = r.failure is None
+        verdict = "holds" if r.ts.report.condition_3 else "fails"
+        rows.append(
+            outcome_row(
+                "condition_3",
+                f"{name} (Condition 3 {verdict}): left.y down {-delta * 100:.2g} cm, peak {peak_g:g} g; "
+                "followed (1) or not (0)",
+                predicted=need > 0,
+                measured=kept,
+                contact_model=r.sc.plant.contact_model,
+                note=f"rigid model's best smallest normal force {need_text(need)} at the peak accelerations; "
+                f"simulated smallest normal force {fmin:.3g} N; {r.failure or 'no failure'}",
+            )
+        )
+        if r.ts.report.I_I == 0 and need > 0 and kept:  # no internal force: the rigid model's forces are unique
+            rows.append(
+                value_row(
+                    "condition_3",
+                    f"{name}: smallest normal force during that move (unique: I_I = 0)",
+                    need,
+                    fmin,
+                    tolerance=FORCE_ABS_TOL + FORCE_REL_TOL * need,
+                    unit="N",
+                    contact_model=r.sc.plant.contact_model,
+                )
+            )
+        curves[f"{name}, {peak_g:g} g" + ("" if model == "point" else f", {model}")] = (
+            r.log["t"],
+            r.log["zeta"][:, iy],
+            r.log["zeta_d"][:, iy],
+        )
+    return rows, curves

@@ -1,0 +1,129 @@
+"""The ideal_model topic: the paper's own model (k_d = 0 on bilateral
+rolling constraints, `rolldrake.simulation.runs.ideal`) against the linear
+error dynamics of eqs. 25-26 (`linear_error`), the same gains in Drake's
+one-sided contact, and Drake with the internal-force command."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from rolldrake.simulation.validation.rows import Row, outcome_row, series_row, value_row
+from rolldrake.simulation.validation.runs import run, validation_scenario
+
+#: tolerance of the ideal model against the linear error dynamics, a fraction
+#: of each component's initial error: eq. 26 leaves out B-dot zeta-dot
+IDEAL_TOL = 0.03
+#: the same for Drake's contact with the internal-force command: the 4 ms
+#: sampled controller alone moves the error by up to 6 % of the initial
+#: error (measured in the ideal model), compliance and the squeeze add to it
+DRAKE_TOL = 0.15
+
+#: the finding attached to a failing hydroelastic row of the ideal_model topic
+HYDRO_FINDING = (
+    "hydroelastic patches resist rolling (their centroids lead the geometric contact points by millimetres, "
+    "see contact_kinematics), a torque the rigid model has not: the error leaves the linear dynamics"
+)
+
+
+def linear_error(t, d0, kp, kv) -> np.ndarray:
+    """delta-zeta of delta'' + K_V delta' + K_P delta = 0 from delta(0) = d0,
+    delta'(0) = 0 (samples x components); eq. 25-26 with an exact model."""
+    out = np.empty((len(t), len(d0)))
+    for c, (d, p, v) in enumerate(zip(d0, kp, kv)):
+        s, w2 = v / 2, p - v * v / 4
+        if w2 > 0:
+            w = np.sqrt(w2)
+            out[:, c] = d * np.exp(-s * t) * (np.cos(w * t) + s / w * np.sin(w * t))
+        else:
+            w = np.sqrt(-w2) if w2 < 0 else 0.0
+            out[:, c] = d * np.exp(-s * t) * ((np.cosh(w * t) + s / w * np.sinh(w * t)) if w > 0 else (1 + s * t))
+    return out
+
+
+def _error_rows(title: str, zeta, predicted, measured, tolerance, contact_model: str) -> list[Row]:
+    """One ideal_model row per zeta component: its error against the linear error dynamics."""
+    return [
+        series_row(
+            "ideal_model",
+            f"{title}: delta {name} against the linear error dynamics",
+            predicted[:, c],
+            measured[:, c],
+            tolerance=tolerance[c],
+            unit="rad" if name.endswith("phi") else "m",
+            contact_model=contact_model,
+        )
+        for c, name in enumerate(zeta)
+    ]
+
+
+def ideal_model_rows(duration: float, drake_runs: dict) -> tuple[list[Row], dict]:
+    """The Fig. 6 scenario with k_d = 0 on IdealRollingPlant (bilateral
+    rolling, eq. 25 at every evaluation) against the linear error dynamics;
+    the same k_d = 0 in Drake's contact (predicted to fail when the ideal
+    model's finger forces pull); Drake with the internal-force command
+    (`drake_runs`: contact model -> the Fig. 6 Run) against the same dynamics."""
+    from rolldrake.simulation.runs.ideal import make_ideal_diagram, simulate_ideal
+    from rolldrake.simulation.scenario import gains_of
+
+    curves = {}
+    sc = validation_scenario("point", duration)
+    sc.internal_force.mode, sc.control_period = "none", 0.0
+    parts = make_ideal_diagram(sc)
+    t, X, zd, lam = simulate_ideal(parts, sc)
+    zeta = parts["zeta"]
+    kp, kv = gains_of(sc, zeta)
+    d0 = np.array([sc.initial_error.get(z, 0.0) for z in zeta])
+    z = parts["estimator"].zeta_of(X.T).T
+    pred = linear_error(t, d0, kp, kv)
+    rows = _error_rows("ideal model, k_d = 0", zeta, pred, z - zd, IDEAL_TOL * abs(d0), "bilateral (ideal)")
+    nq = parts["plant"].num_positions()
+    drift = max(np.abs(parts["ideal"].G_phi(x[:nq])[1]).max() for x in X)
+    rows.append(
+        value_row(
+            "ideal_model",
+            "ideal model: largest separation of a rolling contact (drift)",
+            0.0,
+            drift,
+            tolerance=1e-6,
+            unit="m",
+            contact_model="bilateral (ideal)",
+        )
+    )
+    grasp = parts["grasp"]
+    fn = []
+    for x, l in zip(X, lam):
+        g = parts["estimator"].geometry(x)
+        L = l.reshape(-1, 2)
+        fn.append([-(L[j] @ g.u[j]) for j in range(grasp.n)] + [L[grasp.n + k] @ g.n_O[k] for k in range(grasp.r)])
+    fn = np.array(fn)
+    k_min = np.unravel_index(np.argmin(fn), fn.shape)
+    curves["ideal"] = (t, z - zd, pred, fn)
+    # k_d = 0 in Drake's contact
+    scd = validation_scenario("point", duration)
+    scd.internal_force.mode = "none"
+    rd = run(scd)
+    rows.append(
+        outcome_row(
+            "ideal_model",
+            "Drake point contact, k_d = 0: followed (1) or not (0)",
+            predicted=fn.min() >= 0,
+            measured=rd.failure is None,
+            contact_model="point",
+            note=f"the ideal model's smallest finger normal force is {fn.min():.3g} N "
+            f"(contact {k_min[1] + 1}, t = {t[k_min[0]]:.3f} s): "
+            f"{'it pulls, one-sided contact cannot' if fn.min() < 0 else 'it pushes'}; "
+            f"Drake: {rd.failure or 'no failure'}",
+        )
+    )
+    for model, r in drake_runs.items():
+        if r.failure:
+            continue
+        tt = r.log["t"]
+        e = r.log["zeta"] - r.log["zeta_d"]
+        pr = linear_error(tt, d0, kp, kv)
+        for row in _error_rows("Drake, internal-force command", zeta, pr, e, DRAKE_TOL * abs(d0), model):
+            rows.append(row if row.passed or model == "point" else replace(row, finding=HYDRO_FINDING))
+        curves[f"drake {model}"] = (tt, e, pr)
+    return rows, curves

@@ -1,0 +1,221 @@
+"""The Drake runs the topics compare with the analysis: the Fig. 6 tracking
+run with a contact recorder (`validation_scenario`, `make_validation_diagram`,
+`run`), a grasp with its finger joints locked (`locked_run`, Condition 1) and
+an ellipse rocking on the ground (`ellipse_run`, contact kinematics). All
+three use the shared run pieces of `rolldrake.simulation.runs.base` (the
+plant, the simulator loop, the logged samples)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlantConfig
+
+from rolldrake.simulation.runs.base import add_plant, advance, logged_samples, start_simulator
+from rolldrake.simulation.runs.builders import add_loggers
+from rolldrake.simulation.runs.tracking import (
+    TrackingSystem,
+    collect_log,
+    make_simulator,
+    make_tracking_diagram,
+    simulate_tracking,
+)
+from rolldrake.simulation.scenario import Scenario, load_scenario
+from rolldrake.simulation.systems.recorder import ContactRecorder, unpack
+
+
+def recorder_ports(builder, plant, scene_graph, hand, grasp):
+    """make_tracking_diagram's extra_ports: a ContactRecorder of every finger
+    contact (force on the object) and object contact (force on object i)."""
+    pairs = [(hand.objects[fc.object].body, f.distal) for f, fc in zip(hand.fingers, grasp.finger_contacts)]
+    pairs += [(hand.objects[oc.i].body, hand.objects[oc.l].body) for oc in grasp.object_contacts]
+    rec = builder.AddNamedSystem("contact recorder", ContactRecorder(plant, scene_graph, pairs))
+    builder.Connect(plant.get_contact_results_output_port(), rec.contact_results_input)
+    return {"recorder": rec.contacts_output}
+
+
+def make_validation_diagram(sc: Scenario | None = None, force: bool = False) -> TrackingSystem:
+    """The diagram `validate` runs for each grasp: the tracking diagram
+    (`make_tracking_diagram`) with a contact recorder logged alongside."""
+    return make_tracking_diagram(
+        sc if sc is not None else validation_scenario(), force=force, extra_ports=recorder_ports
+    )
+
+
+def validation_scenario(contact_model: str = "point", duration: float | None = None) -> Scenario:
+    """The Fig. 6 run (models/scenarios/fig6.yaml), logged every 4 ms."""
+    sc = load_scenario(None, contact_model)
+    sc.log_period = 0.004
+    if duration is not None:
+        sc.duration = duration
+    return sc
+
+
+@dataclass
+class Run:
+    ts: TrackingSystem
+    sc: Scenario
+    log: dict
+    failure: str | None
+    wall: float
+    states: np.ndarray = field(default=None)  # full plant states (samples x nx)
+
+
+def _plant_states(ts: TrackingSystem, log: dict) -> np.ndarray:
+    """The full plant state at every logged sample (samples x nx) from the log's q, p_B and v."""
+    nq = ts.plant.num_positions()
+    X = np.zeros((len(log["t"]), nq + ts.plant.num_velocities()))
+    X[:, ts.hand.finger_q] = log["q"]
+    X[:, ts.hand.object_q] = log["p_B"].reshape(len(log["t"]), -1)
+    X[:, nq:] = log["v"]
+    return X
+
+
+def run(sc: Scenario, force: bool = False) -> Run:
+    """The tracking run of `sc` with its contacts recorded."""
+    wall = time.perf_counter()
+    ts = make_validation_diagram(sc, force)
+    result = simulate_tracking(ts, sc, progress=False)
+    return Run(ts, sc, result.log, result.failure, time.perf_counter() - wall, _plant_states(ts, result.log))
+
+
+def _advance(simulator, diagram, duration: float, loggers: dict, checks=None) -> tuple[str | None, float]:
+    """`base.advance` for the runs that set up their own start (`locked_run`,
+    `ellipse_run`); Ctrl-C ends `validate` (it has no stop.StopRequest) rather than the one run."""
+    failure, wall = advance(simulator, diagram, duration, loggers["state"], checks)
+    if failure is not None and failure.startswith("interrupted at t ="):
+        raise KeyboardInterrupt
+    return failure, wall
+
+
+#: how far each pad starts inside its disc in the locked-finger runs [m], per
+#: contact model: the squeeze that lets friction act (hydroelastic discs are
+#: softer: 18 N press them about 1.5 mm in, measured in the Fig. 6 run)
+LOCK_SQUEEZE = {"point": 3e-4, "hydroelastic": 4e-3}
+
+
+def locked_run(grasp_name: str, duration: float, contact_model: str = "point") -> tuple[Run, np.ndarray]:
+    """Grasp `grasp_name` (a generated hand), each pad started LOCK_SQUEEZE
+    (of the contact model) inside its disc, every finger joint locked (Joint.Lock) and gravity on:
+    the fingers' contact points stay fixed. Returns the run and the
+    accelerations of the object coordinates fitted over it (p = p0 + a t^2 / 2)."""
+    sc = Scenario(grasp=f"package://rolldrake/grasps/{grasp_name}.yaml", control_period=0.004)
+    sc.plant.contact_model = contact_model
+    sc.duration, sc.log_period = duration, 0.004
+    sc.slip_threshold = sc.divergence_error = 1.0  # report, do not stop
+    ts = make_validation_diagram(sc, force=True)
+    simulator = make_simulator(ts, sc)
+    # the tracking run's start, then the pads pressed in and the joints locked in the started context
+    root = simulator.get_mutable_context()
+    ctx = ts.plant.GetMyMutableContextFromRoot(root)
+    q = ts.plant.GetPositions(ctx).copy()
+    p_B = q[ts.hand.object_q]
+    for f, fc in zip(ts.hand.fingers, ts.grasp.finger_contacts):
+        c, u = p_B[3 * fc.object : 3 * fc.object + 2], fc.direction
+        q[f.q] = f.pad_tangent_ik(
+            c + (ts.grasp.objects[fc.object].radius - LOCK_SQUEEZE[contact_model]) * u, -u, q[f.q]
+        )
+    ts.plant.SetPositions(ctx, q)
+    ts.plant.SetVelocities(ctx, np.zeros(ts.plant.num_velocities()))
+    for f in ts.hand.fingers:
+        for name in f.joints:
+            ts.plant.GetJointByName(name, f.distal.model_instance()).Lock(ctx)
+    failure, wall = _advance(simulator, ts.diagram, duration, ts.loggers, ts.checks)
+    log = collect_log(ts, root)
+    r = Run(ts, sc, log, failure, wall, _plant_states(ts, log))
+    t = log["t"]
+    p = log["p_B"].reshape(len(t), -1)
+    A = np.c_[np.ones_like(t), 0.5 * t**2]
+    accel = np.linalg.lstsq(A, p - p[0], rcond=None)[0][1]
+    return r, accel
+
+
+#: semi-axes [m] of the rocking ellipse (an ellipsoid moving in its a-b plane), its mass [kg], start tilt [rad]
+ELLIPSE = (0.1, 0.05, 0.05)
+ELLIPSE_MASS, ELLIPSE_TILT = 1.0, 0.3
+
+
+@dataclass
+class EllipseScenario:
+    """The rocking ellipse's run, with the fields of base.RunScenario that
+    `add_plant` and the loop read: SAP at 1 ms with scenario.default_plant's
+    near-rigid threshold but Drake's sampled output ports (the default),
+    gravity -y."""
+
+    contact_model: str = "point"
+    duration: float = 1.0
+    log_period: float = 0.004
+    gravity: list[float] = field(default_factory=lambda: [0.0, -9.81, 0.0])
+
+    @property
+    def plant(self) -> MultibodyPlantConfig:
+        return MultibodyPlantConfig(
+            time_step=0.001,
+            contact_model=self.contact_model,
+            discrete_contact_approximation="sap",
+            sap_near_rigid_threshold=0.1,
+        )
+
+
+def make_ellipse_diagram(sc: EllipseScenario):
+    """An ellipsoid on a PlanarJoint (x, y, phi; semi-axes ELLIPSE, the first
+    two in the plane) on a rigid ground box whose top is y = 0, friction 1;
+    its state and a ContactRecorder of the pair logged.
+    Returns (diagram, plant, body, loggers)."""
+    from pydrake.geometry import (
+        AddCompliantHydroelasticProperties,
+        AddContactMaterial,
+        AddRigidHydroelasticProperties,
+        Box,
+        Ellipsoid,
+        ProximityProperties,
+    )
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.plant import CoulombFriction
+    from pydrake.multibody.tree import PlanarJoint, SpatialInertia
+    from pydrake.systems.framework import DiagramBuilder
+
+    builder = DiagramBuilder()
+    plant, scene_graph = add_plant(builder, sc)
+    a, b, c = ELLIPSE
+    body = plant.AddRigidBody("ellipse", SpatialInertia.SolidEllipsoidWithMass(ELLIPSE_MASS, a, b, c))
+    plant.AddJoint(PlanarJoint("ellipse_planar", plant.world_frame(), body.body_frame()))
+    props = ProximityProperties()
+    AddContactMaterial(10.0, 1e5, CoulombFriction(1.0, 1.0), props)
+    AddCompliantHydroelasticProperties(0.2 * b, 5e6, props)
+    plant.RegisterCollisionGeometry(body, RigidTransform(), Ellipsoid(a, b, c), "ellipse", props)
+    plant.RegisterVisualGeometry(body, RigidTransform(), Ellipsoid(a, b, c), "ellipse_visual", [0.2, 0.45, 0.8, 0.9])
+    ground = ProximityProperties()
+    AddContactMaterial(10.0, 1e5, CoulombFriction(1.0, 1.0), ground)
+    AddRigidHydroelasticProperties(ground)
+    plant.RegisterCollisionGeometry(
+        plant.world_body(), RigidTransform([0.0, -0.05, 0.0]), Box(1.0, 0.1, 0.2), "ground", ground
+    )
+    plant.Finalize()
+    rec = builder.AddNamedSystem("contact recorder", ContactRecorder(plant, scene_graph, [(body, plant.world_body())]))
+    builder.Connect(plant.get_contact_results_output_port(), rec.contact_results_input)
+    loggers = add_loggers(
+        builder, {"state": plant.get_state_output_port(), "recorder": rec.contacts_output}, sc.log_period
+    )
+    diagram = builder.Build()
+    diagram.set_name("rolldrake_ellipse_rocking")
+    return diagram, plant, body, loggers
+
+
+def ellipse_run(contact_model: str, duration: float) -> tuple[np.ndarray, np.ndarray, dict]:
+    """The ellipse released at ELLIPSE_TILT, its lowest point on the ground,
+    for `duration`. Returns the sample times, the states (samples x 6: x, y,
+    phi and their rates) and the unpacked contact record."""
+    a, b, _ = ELLIPSE
+    sc = EllipseScenario(contact_model, duration)
+    diagram, plant, body, loggers = make_ellipse_diagram(sc)
+    phi = ELLIPSE_TILT
+    x0 = np.r_[0.0, np.sqrt(a**2 * np.sin(phi) ** 2 + b**2 * np.cos(phi) ** 2), phi, np.zeros(3)]
+    simulator = start_simulator(diagram, plant, x0, duration)
+    failure, _ = _advance(simulator, diagram, duration, loggers)
+    if failure is not None:  # no run checks: a solver error
+        raise RuntimeError(f"rocking ellipse ({contact_model} contact): {failure}")
+    t, L = logged_samples(loggers, simulator.get_context())
+    return t, L["state"].T, unpack(L["recorder"])

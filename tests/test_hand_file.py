@@ -1,0 +1,174 @@
+"""`rolldrake hand`: the exported SDF hand is the generated one (same
+joints, limits, inertias, pads, friction) and `track --hand` reads it back
+with the same result; bad input is one line, exit 2."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pydrake.systems.framework import DiagramBuilder
+
+from rolldrake.analysis.grasp import load_grasp
+from rolldrake.cli import main
+from rolldrake.simulation.plant.hand_file import hand_sdf
+from rolldrake.simulation.runs.builders import add_plant_with_hand_and_objects
+from rolldrake.simulation.scenario import Scenario
+
+CASES = [("models/grasps/fig3c.yaml", 2), ("models/grasps/fig3c.yaml", 3), ("models/grasps/disc3.yaml", 2)]
+#: The two plants differ only by sdformat's round-off (its poses are quaternions): frames to 1e-15.
+FRAME_TOL = 1e-15
+
+
+def _plant(grasp_path, joints, hand=""):
+    sc = Scenario(grasp=grasp_path)
+    sc.generated_hand.joints, sc.hand = joints, hand
+    return add_plant_with_hand_and_objects(DiagramBuilder(), sc, load_grasp(grasp_path))
+
+
+def _export(tmp_path, grasp_path, joints):
+    out = tmp_path / "hand"
+    assert main(["hand", grasp_path, "--joints", str(joints), "--out", str(out)]) == 0
+    assert (out / "hand.png").stat().st_size > 0
+    return out / "hand.sdf"
+
+
+@pytest.mark.parametrize("grasp_path,joints", CASES)
+def test_exported_hand_is_the_generated_plant(tmp_path, grasp_path, joints):
+    _compare_plants(_export(tmp_path, grasp_path, joints), grasp_path, joints)
+
+
+@pytest.mark.parametrize("joints", [2, 3])
+def test_mirrored_fingers_round_trip(tmp_path, monkeypatch, joints):
+    """Fingers whose chain leaves the pad at its far end (none of the shipped grasps gets one)."""
+    from rolldrake.simulation.plant import generated_hand as gh
+
+    grasp_path = "models/grasps/disc3.yaml"
+    design = gh.design_hand
+
+    def mirrored(grasp, gen, *a, **k):
+        out = []
+        for d, fc in zip(design(grasp, gen, *a, **k), grasp.finger_contacts):
+            ob = grasp.objects[fc.object]
+            P = ob.position + ob.radius * fc.direction
+            out.append(gh.finger_design(d.name, P, -fc.direction, d.length, d.pad_length, joints, 60.0, True))
+        return out
+
+    monkeypatch.setattr(gh, "design_hand", mirrored)
+    designs = mirrored(load_grasp(grasp_path), _gen(joints))
+    assert all(d.mirror for d in designs)
+    sdf = tmp_path / "hand.sdf"
+    sdf.write_text(hand_sdf(designs, load_grasp(grasp_path), _gen(joints), Scenario().contact))
+    _compare_plants(sdf, grasp_path, joints)
+
+
+def _gen(joints):
+    from rolldrake.simulation.plant.generated_hand import GeneratedHand
+
+    return GeneratedHand(joints=joints)
+
+
+def _compare_plants(sdf, grasp_path, joints):
+    """The plant from the file has the generated plant's joints, limits, inertias, pads and friction."""
+    pa, sa, ha = _plant(grasp_path, joints)
+    pb, sb, hb = _plant(grasp_path, joints, str(sdf))
+    assert (pa.num_positions(), pa.num_velocities(), pa.num_actuators()) == (
+        pb.num_positions(),
+        pb.num_velocities(),
+        pb.num_actuators(),
+    )
+    assert np.array_equal(ha.actuated_v, hb.actuated_v)
+    ca, cb = pa.CreateDefaultContext(), pb.CreateDefaultContext()
+    ia, ib = sa.model_inspector(), sb.model_inspector()
+    for fa, fb in zip(ha.fingers, hb.fingers):
+        assert fa.joints == fb.joints and len(fa.joints) == joints
+        assert np.array_equal(fa.q, fb.q) and np.array_equal(fa.v, fb.v)
+        assert np.array_equal(fa.q_lower, fb.q_lower) and np.array_equal(fa.q_upper, fb.q_upper)
+        assert np.array_equal(fa.q_nominal, fb.q_nominal)
+        np.testing.assert_allclose(fb.base, fa.base, atol=FRAME_TOL)
+        d = fb.links - fa.links
+        d[:, 2] = (d[:, 2] + np.pi) % (2 * np.pi) - np.pi  # a pad turned by pi or -pi
+        np.testing.assert_allclose(d, 0.0, atol=FRAME_TOL)
+        np.testing.assert_allclose(fb.pad, fa.pad, atol=FRAME_TOL)
+        for k in range(joints):
+            name = f"link{k + 1}"
+            ba = pa.GetBodyByName(name, fa.distal.model_instance())
+            bb = pb.GetBodyByName(name, fb.distal.model_instance())
+            Ma = ba.CalcSpatialInertiaInBodyFrame(ca).CopyToFullMatrix6()
+            Mb = bb.CalcSpatialInertiaInBodyFrame(cb).CopyToFullMatrix6()
+            np.testing.assert_allclose(Mb, Ma, rtol=1e-12, atol=1e-18)
+        (ga,) = pa.GetCollisionGeometriesForBody(fa.distal)
+        (gb,) = pb.GetCollisionGeometriesForBody(fb.distal)
+        sha, shb = ia.GetShape(ga), ib.GetShape(gb)
+        assert (sha.width(), sha.depth(), sha.height()) == (shb.width(), shb.depth(), shb.height())
+        np.testing.assert_allclose(
+            ib.GetPoseInFrame(gb).GetAsMatrix4(), ia.GetPoseInFrame(ga).GetAsMatrix4(), atol=1e-15
+        )
+        pra, prb = ia.GetProximityProperties(ga), ib.GetProximityProperties(gb)
+        fr = [p.GetProperty("material", "coulomb_friction") for p in (pra, prb)]
+        assert (
+            fr[0].dynamic_friction() == fr[1].dynamic_friction() and fr[0].static_friction() == fr[1].static_friction()
+        )
+        for key in ("point_contact_stiffness", "hunt_crossley_dissipation"):
+            assert pra.GetProperty("material", key) == prb.GetProperty("material", key)
+        # rigid hydroelastic in both (the compliance type's value has no Python binding)
+        assert sorted(pra.GetGroupNames()) == sorted(prb.GetGroupNames())
+        assert sorted(pra.GetPropertiesInGroup("hydroelastic")) == sorted(prb.GetPropertiesInGroup("hydroelastic"))
+
+
+def _final_error(tmp_path, name, argv):
+    out = tmp_path / name
+    assert main(["track", *argv, "--duration", "0.2", "--move", "disc.x=0.002", "--out", str(out)]) == 0
+    return json.loads((out / "summary.json").read_text())["final_error"]
+
+
+def test_track_with_the_exported_hand_gives_the_generated_result(tmp_path):
+    """Final errors after 0.2 s of a 2 mm move agree within 2e-6 (measured: 5.8e-7). Not bit for bit:
+    at t = 0 each pad touches its disc at distance 0, and sdformat's round-off (1e-16 m in the frames)
+    decides whether f1 is in the first step's contact set. The exported hand's run is the generated
+    hand's with the disc 1e-16 m higher (measured: to 3e-18), the other side of that knife edge."""
+    grasp_path = "models/grasps/disc3.yaml"
+    sdf = _export(tmp_path, grasp_path, 2)
+    gen = _final_error(tmp_path, "gen", ["--grasp", grasp_path, "--joints", "2"])
+    exp = _final_error(tmp_path, "exp", ["--grasp", grasp_path, "--hand", str(sdf)])
+    shifted = tmp_path / "disc3_up.yaml"
+    shifted.write_text(Path(grasp_path).read_text().replace("position: [0.0, 0.0]", "position: [0.0, 1.0e-16]"))
+    up = _final_error(tmp_path, "up", ["--grasp", str(shifted), "--joints", "2"])
+    assert gen.keys() == exp.keys() == up.keys()
+    for k in gen:
+        assert abs(gen[k]) < 1e-5 and abs(gen[k] - exp[k]) < 2e-6, (k, gen[k], exp[k])
+        assert abs(up[k] - exp[k]) < 1e-12, (k, up[k], exp[k])
+
+
+@pytest.mark.parametrize(
+    "argv,words",
+    [
+        (["models/grasps/nonexistent.yaml"], "nonexistent.yaml"),
+        (["models/grasps/sphere3.yaml"], "spatial"),
+        (["models/grasps/disc3.yaml", "--joints", "1"], "--joints"),
+    ],
+)
+def test_bad_input_is_one_line(tmp_path, capsys, argv, words):
+    assert main(["hand", *argv, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("error: ") and words in err, err
+    assert not (tmp_path / "o").exists()
+
+
+def test_unwritable_out_is_one_line(tmp_path, capsys):
+    (tmp_path / "file").write_text("x")
+    assert main(["hand", "models/grasps/disc3.yaml", "--out", str(tmp_path / "file" / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "cannot write the outputs" in err, err
+
+
+def test_no_hand_is_the_generators_one_line(tmp_path, capsys):
+    grasp = tmp_path / "close.yaml"  # two pads 1.5 radii long 30 deg apart on one disc overlap
+    grasp.write_text(
+        "dimension: 2\nfriction: 0.5\nobjects:\n  - {name: disc, radius: 0.1, mass: 1.0, position: [0.0, 0.0]}\n"
+        "finger_contacts:\n  - {finger: f1, object: disc, angle_deg: 90}\n"
+        "  - {finger: f2, object: disc, angle_deg: 120}\n  - {finger: f3, object: disc, angle_deg: 270}\n"
+    )
+    assert main(["hand", str(grasp), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no collision-free placement" in err and "generated_hand" in err, err
