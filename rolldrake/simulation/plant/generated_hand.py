@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.geometry import Box, Cylinder
 from pydrake.math import RigidTransform
-from pydrake.multibody.tree import FixedOffsetFrame, RevoluteJoint, SpatialInertia
+from pydrake.multibody.tree import FixedOffsetFrame, RevoluteJoint, RotationalInertia, SpatialInertia
 
 from rolldrake.analysis.grasp import Grasp
 from rolldrake.simulation.plant.geometry import pose, seg_point, seg_seg, unit
@@ -31,6 +31,7 @@ from rolldrake.simulation.plant.objects import (
     pad_friction_for,
     proximity,
 )
+from rolldrake.simulation.plant.sdf_pose import GzPose, planar_pose, resolve, root_pose
 
 #: Link and pad widths as fractions of the link length; the pad collides as a
 #: box PAD_DEPTH thick behind its surface (a disc presses in by millimetres
@@ -164,25 +165,106 @@ def design_hand(grasp: Grasp, gen: GeneratedHand, budget: int = 20000) -> list[F
     return chosen
 
 
+@dataclass(frozen=True)
+class LinkLayout:
+    """One link of a generated finger as both builds use it (`finger_layout`):
+    its `<pose>` (x, y, yaw) relative to the previous link (the model frame
+    for link 1), its joint's pose (x, y, yaw) in the link (None: the link
+    frame), joint limits, the inertia's centre (x, y) and moments about it,
+    the visual (name, centre, box size, colour) and the pad's collision box
+    (centre, size; None but on the distal link)."""
+
+    name: str
+    pose: tuple[float, float, float]
+    joint_pose: tuple[float, float, float] | None
+    limits: tuple[float, float]
+    mass: float
+    centre: tuple[float, float]
+    moments: tuple[float, float, float]
+    visual: tuple[str, tuple[float, float], tuple[float, float, float], list[float]]
+    collision: tuple[tuple[float, float], tuple[float, float, float]] | None
+
+
+def finger_layout(d: FingerDesign, link_mass: float) -> list[LinkLayout]:
+    """The numbers of finger d's links that `add_generated_hand` builds the
+    plant from and `hand_file.hand_sdf` writes (docs/decisions/hand-file-round-trip.md):
+    link frames at their joint with x along the link; the mirrored pad's
+    joint at the pad's far end turned by pi."""
+    s, L = len(d.q), d.length
+    depth = 0.2 * L
+    links = []
+    for k in range(s):
+        distal = k == s - 1
+        Lk = d.pad_length if distal else L  # this link's length
+        w = PAD_WIDTH * L if distal else LINK_WIDTH * L
+        if k == 0:  # joint 1 at the base, at zero joint angle
+            pose = (float(d.o[0][0]), float(d.o[0][1]), float(d.a[0] - d.q[0]))
+        elif distal and d.mirror:
+            pose = (L + Lk, 0.0, -np.pi)
+        else:
+            pose = (L, 0.0, 0.0)
+        I_ = SpatialInertia.SolidBoxWithMass(link_mass, Lk, w, depth).CalcRotationalInertia().get_moments()
+        links.append(
+            LinkLayout(
+                name=f"link{k + 1}",
+                pose=pose,
+                joint_pose=(Lk, 0.0, np.pi) if distal and d.mirror else None,
+                limits=(float(d.q[k] - LIMIT_SPAN), float(d.q[k] + LIMIT_SPAN)),
+                mass=link_mass,
+                centre=(Lk / 2, -w / 2 if distal else 0.0),
+                moments=tuple(float(m) for m in I_),
+                visual=("pad_visual", (Lk / 2, -w / 2), (Lk, w, 1.5 * depth), PAD_COLOR)
+                if distal
+                else (f"link{k + 1}_visual", (Lk / 2, 0.0), (L, w, depth), LINK_COLOR),
+                collision=((Lk / 2, -PAD_DEPTH * L / 2), (Lk, PAD_DEPTH * L, 1.5 * depth)) if distal else None,
+            )
+        )
+    return links
+
+
+def layout_frames(links: list[LinkLayout]):
+    """Per link, (X_PJ, X_CJ, X_LV, X_LG, M_BBo_B) as Drake's SDFormat parser
+    computes them from the file `hand_file.hand_sdf` writes (`sdf_pose`): the
+    joint frame on the parent (on the world for joint 1; None: the parent's
+    body frame), on the child, the visual's and the collision's poses in the
+    link (X_LG None without collision) and the spatial inertia."""
+    out = []
+    edges: list = []  # pose-graph edges from the model frame to the previous link, last first
+    for k, lk in enumerate(links):
+        link = [planar_pose(*lk.pose), *edges]
+        joint = [planar_pose(*lk.joint_pose) if lk.joint_pose else GzPose(), *link]
+        X_CJ = resolve(joint, link)
+        X_PJ = RigidTransform().multiply(resolve(joint, [])) if k == 0 else resolve(joint, edges)
+        if X_PJ.IsExactlyIdentity():
+            X_PJ = None
+        in_link = root_pose(link).inverse() * root_pose(link)  # sdf::SemanticPose::Resolve of a visual
+
+        X_BBi = planar_pose(*lk.centre).rigid_transform()  # <inertial><pose>
+        I_Bi = RotationalInertia(*lk.moments, 0.0, 0.0, 0.0)
+        M = SpatialInertia.MakeFromCentralInertia(lk.mass, X_BBi.translation(), I_Bi.ReExpress(X_BBi.rotation()))
+        X_LG = (in_link * planar_pose(*lk.collision[0])).rigid_transform() if lk.collision else None
+        out.append((X_PJ, X_CJ, (in_link * planar_pose(*lk.visual[1])).rigid_transform(), X_LG, M))
+        edges = link
+    return out
+
+
 def add_generated_hand(plant, grasp: Grasp, gen: GeneratedHand, contact: ContactParameters) -> list[FingerDesign]:
     """Add the designed fingers to the plant: model instance `hand::<finger>`,
     revolute joints j1..js about z with actuators, links with box visuals, the
     pad (the distal link's only collision geometry) with the friction that
-    combines with the objects' to the grasp's coefficient."""
+    combines with the objects' to the grasp's coefficient. Frames and
+    inertias are those the hand's SDF file parses to (`layout_frames`)."""
     designs = design_hand(grasp, gen)
     mu_o = object_friction(grasp)
     for d, fc in zip(designs, grasp.finger_contacts):
         inst = plant.AddModelInstance(f"hand::{d.name}")
-        s, L = len(d.q), d.length
+        L = d.length
         mu_pad = pad_friction_for(fc.friction, mu_o)
         if not (mu_pad > 0 and np.isclose(combined_friction(mu_pad, mu_o), fc.friction)):
             raise HandError(
                 f"finger {d.name}: friction {fc.friction} cannot be reached with objects of friction {mu_o} (needs < "
                 f"{2 * mu_o:g})"
             )
-        parent = plant.AddFrame(
-            FixedOffsetFrame(f"{d.name}_base", plant.world_frame(), pose(d.o[0], d.a[0] - d.q[0]), inst)
-        )
         plant.RegisterVisualGeometry(
             plant.world_body(),
             pose(d.o[0], 0.0),
@@ -190,30 +272,27 @@ def add_generated_hand(plant, grasp: Grasp, gen: GeneratedHand, contact: Contact
             f"{d.name}_base_visual",
             [0.3, 0.3, 0.3, 1.0],
         )
-        depth = 0.2 * L
-        for k in range(s):
-            distal = k == s - 1
-            Lk = d.pad_length if distal else L  # this link's length
-            w = PAD_WIDTH * L if distal else LINK_WIDTH * L
-            centre = RigidTransform([Lk / 2, -w / 2 if distal else 0.0, 0.0])
-            inertia = SpatialInertia.SolidBoxWithMass(gen.link_mass, Lk, w, depth).Shift(-centre.translation())
-            body = plant.AddRigidBody(f"link{k + 1}", inst, inertia)
-            # link frames sit at their joint, x along the link; the distal one is the pad frame
-            X_body_joint = pose([Lk, 0.0], np.pi) if (distal and d.mirror) else RigidTransform()
-            child = plant.AddFrame(FixedOffsetFrame(f"link{k + 1}_joint", body.body_frame(), X_body_joint, inst))
+        layout = finger_layout(d, gen.link_mass)
+        parent_body = plant.world_body()
+        for k, (lk, (X_PJ, X_CJ, X_LV, X_LG, M)) in enumerate(zip(layout, layout_frames(layout))):
+            body = plant.AddRigidBody(lk.name, inst, M)
+            parent = (
+                parent_body.body_frame()
+                if X_PJ is None
+                else plant.AddFrame(
+                    FixedOffsetFrame(
+                        f"{d.name}_base" if k == 0 else f"link{k}_tip", parent_body.body_frame(), X_PJ, inst
+                    )
+                )
+            )
+            child = plant.AddFrame(FixedOffsetFrame(f"{lk.name}_joint", body.body_frame(), X_CJ, inst))
             joint = plant.AddJoint(RevoluteJoint(f"j{k + 1}", parent, child, [0.0, 0.0, 1.0]))
-            joint.set_position_limits([d.q[k] - LIMIT_SPAN], [d.q[k] + LIMIT_SPAN])
+            joint.set_position_limits([lk.limits[0]], [lk.limits[1]])
             joint.set_default_angle(d.q[k])
             plant.AddJointActuator(f"j{k + 1}", joint)
-            if distal:
-                plant.RegisterVisualGeometry(body, centre, Box(Lk, w, 1.5 * depth), "pad_visual", PAD_COLOR)
-                behind = RigidTransform([Lk / 2, -PAD_DEPTH * L / 2, 0.0])
-                plant.RegisterCollisionGeometry(
-                    body, behind, Box(Lk, PAD_DEPTH * L, 1.5 * depth), "pad", proximity(contact, mu_pad)
-                )
-            else:
-                plant.RegisterVisualGeometry(body, centre, Box(L, w, depth), f"link{k + 1}_visual", LINK_COLOR)
-                parent = plant.AddFrame(
-                    FixedOffsetFrame(f"link{k + 1}_tip", body.body_frame(), RigidTransform([L, 0.0, 0.0]), inst)
-                )
+            name, _, size, color = lk.visual
+            plant.RegisterVisualGeometry(body, X_LV, Box(*size), name, color)
+            if lk.collision:
+                plant.RegisterCollisionGeometry(body, X_LG, Box(*lk.collision[1]), "pad", proximity(contact, mu_pad))
+            parent_body = body
     return designs

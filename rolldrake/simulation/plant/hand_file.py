@@ -19,19 +19,9 @@ has none; Drake filters the bodies a joint connects in both).
 from __future__ import annotations
 
 import numpy as np
-from pydrake.multibody.tree import SpatialInertia
 
 from rolldrake.analysis.grasp import Grasp
-from rolldrake.simulation.plant.generated_hand import (
-    LIMIT_SPAN,
-    LINK_COLOR,
-    LINK_WIDTH,
-    PAD_COLOR,
-    PAD_DEPTH,
-    PAD_WIDTH,
-    FingerDesign,
-    GeneratedHand,
-)
+from rolldrake.simulation.plant.generated_hand import FingerDesign, GeneratedHand, LinkLayout, finger_layout
 from rolldrake.simulation.plant.hand import HandError
 from rolldrake.simulation.plant.objects import ContactParameters, combined_friction, object_friction, pad_friction_for
 
@@ -54,15 +44,14 @@ def _color(rgba) -> str:
     return f"<material><diffuse>{' '.join(num(c) for c in rgba)}</diffuse></material>"
 
 
-def _inertial(mass: float, size, centre) -> list[str]:
-    """The box inertia `add_generated_hand` gives a link (about its centre)."""
-    M = SpatialInertia.SolidBoxWithMass(mass, *size)
-    I_ = M.CalcRotationalInertia().CopyToFullMatrix3()
+def _inertial(lk: LinkLayout) -> list[str]:
+    """The link's inertia about its centre, as `add_generated_hand` builds it."""
+    ixx, iyy, izz = lk.moments
     return [
         "<inertial>",
-        f"  {_pose(*centre)}",
-        f"  <mass>{num(mass)}</mass>",
-        f"  <inertia><ixx>{num(I_[0, 0])}</ixx><iyy>{num(I_[1, 1])}</iyy><izz>{num(I_[2, 2])}</izz>"
+        f"  {_pose(*lk.centre)}",
+        f"  <mass>{num(lk.mass)}</mass>",
+        f"  <inertia><ixx>{num(ixx)}</ixx><iyy>{num(iyy)}</iyy><izz>{num(izz)}</izz>"
         "<ixy>0</ixy><ixz>0</ixz><iyz>0</iyz></inertia>",
         "</inertial>",
     ]
@@ -84,8 +73,7 @@ def _proximity(contact: ContactParameters, mu: float) -> list[str]:
 
 def finger_sdf(d: FingerDesign, mu_pad: float, gen: GeneratedHand, contact: ContactParameters) -> list[str]:
     """The nested model of one finger (lines, unindented)."""
-    s, L = len(d.q), d.length
-    depth = 0.2 * L
+    L = d.length
     lines = [
         f'<model name="{d.name}">',
         '  <link name="base">',  # welded to the world: the generated hand's base cylinder (visual only)
@@ -98,43 +86,34 @@ def finger_sdf(d: FingerDesign, mu_pad: float, gen: GeneratedHand, contact: Cont
         "  </link>",
         '  <joint name="base_weld" type="fixed"><parent>world</parent><child>base</child></joint>',
     ]
-    for k in range(s):
-        distal = k == s - 1
-        Lk = d.pad_length if distal else L
-        w = PAD_WIDTH * L if distal else LINK_WIDTH * L
-        centre = (Lk / 2, -w / 2 if distal else 0.0)
-        body = [f'<link name="link{k + 1}">']
-        if k == 0:  # joint 1 at the base frame, at zero joint angle
-            body.append("  " + _pose(d.o[0][0], d.o[0][1], d.a[0] - d.q[0]))
-        elif distal and d.mirror:  # the joint frame is the pad's far end turned by pi
-            body.append("  " + _pose(L + Lk, 0.0, -np.pi, relative_to=f"link{k}"))
-        else:
-            body.append("  " + _pose(L, 0.0, 0.0, relative_to=f"link{k}"))
-        body += ["  " + line for line in _inertial(gen.link_mass, (Lk, w, depth), centre)]
-        name, vis = ("pad_visual", (Lk, w, 1.5 * depth)) if distal else (f"link{k + 1}_visual", (L, w, depth))
+    for k, lk in enumerate(finger_layout(d, gen.link_mass)):
+        rel = None if k == 0 else f"link{k}"  # link 1 in the model frame, joint 1 at zero joint angle
+        body = [f'<link name="{lk.name}">', "  " + _pose(*lk.pose, relative_to=rel)]
+        body += ["  " + line for line in _inertial(lk)]
+        name, centre, size, color = lk.visual
         body += [
             f'  <visual name="{name}">',
             f"    {_pose(*centre)}",
-            f"    {_box(vis)}",
-            f"    {_color(PAD_COLOR if distal else LINK_COLOR)}",
+            f"    {_box(size)}",
+            f"    {_color(color)}",
             "  </visual>",
         ]
-        if distal:
+        if lk.collision:
             body += [
                 '  <collision name="pad">',
-                f"    {_pose(Lk / 2, -PAD_DEPTH * L / 2)}",
-                f"    {_box((Lk, PAD_DEPTH * L, 1.5 * depth))}",
+                f"    {_pose(*lk.collision[0])}",
+                f"    {_box(lk.collision[1])}",
                 *("    " + line for line in _proximity(contact, mu_pad)),
                 "  </collision>",
             ]
         body.append("</link>")
-        joint_pose = [f"  {_pose(Lk, 0.0, np.pi)}"] if distal and d.mirror else []
-        lo, hi = d.q[k] - LIMIT_SPAN, d.q[k] + LIMIT_SPAN
+        joint_pose = [f"  {_pose(*lk.joint_pose)}"] if lk.joint_pose else []
+        lo, hi = lk.limits
         body += [
             f'<joint name="j{k + 1}" type="revolute">',
             *joint_pose,
             f"  <parent>{'world' if k == 0 else f'link{k}'}</parent>",
-            f"  <child>link{k + 1}</child>",
+            f"  <child>{lk.name}</child>",
             f"  <axis><xyz>0 0 1</xyz><limit><lower>{num(lo)}</lower><upper>{num(hi)}</upper></limit></axis>",
             "</joint>",
         ]
