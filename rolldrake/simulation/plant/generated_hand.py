@@ -288,7 +288,6 @@ def add_generated_hand(plant, grasp: Grasp, gen: GeneratedHand, contact: Contact
             child = plant.AddFrame(FixedOffsetFrame(f"{lk.name}_joint", body.body_frame(), X_CJ, inst))
             joint = plant.AddJoint(RevoluteJoint(f"j{k + 1}", parent, child, [0.0, 0.0, 1.0]))
             joint.set_position_limits([lk.limits[0]], [lk.limits[1]])
-            joint.set_default_angle(d.q[k])
             plant.AddJointActuator(f"j{k + 1}", joint)
             name, _, size, color = lk.visual
             plant.RegisterVisualGeometry(body, X_LV, Box(*size), name, color)
