@@ -178,3 +178,49 @@ def test_no_hand_is_the_generators_one_line(tmp_path, capsys):
     assert main(["hand", str(grasp), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "no collision-free placement" in err and "generated_hand" in err, err
+
+
+def _meshcat_commands(html: str) -> list[dict]:
+    """The msgpack commands a Meshcat StaticHtml page replays."""
+    import base64
+    import re
+
+    import msgpack
+
+    blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
+    return [msgpack.unpackb(base64.b64decode(b)) for b in blobs]
+
+
+def test_hand_html_shows_the_file_at_the_nominal_posture(tmp_path):
+    """DIR/hand.html is a Meshcat page of the written file's hand with the
+    discs: every finger's links are in it, each placed where the plant puts
+    the body at the nominal posture."""
+    grasp_path = "models/grasps/fig3c.yaml"
+    sdf = _export(tmp_path, grasp_path, 2)
+    html = (sdf.parent / "hand.html").read_text()
+    assert len(html) > 10_000
+    placed = {
+        c["path"]: np.array(c["matrix"]).reshape(4, 4).T
+        for c in _meshcat_commands(html)
+        if c["type"] == "set_transform"
+    }
+    plant, _, hand = _plant(grasp_path, 2, str(sdf))
+    ctx = plant.CreateDefaultContext()
+    for f in hand.fingers:
+        plant.SetPositions(ctx, f.distal.model_instance(), f.q_nominal)
+    grasp = load_grasp(grasp_path)
+    for name in ("left", "right"):
+        assert f"/drake/visualizer/object/{name}/{name}" in placed
+    for f in hand.fingers:
+        for k in range(2):
+            body = plant.GetBodyByName(f"link{k + 1}", f.distal.model_instance())
+            X = placed[f"/drake/visualizer/hand/{f.name}/link{k + 1}"]
+            # the page holds the poses as doubles; 1e-12 m covers the IK-free forward kinematics' round-off
+            np.testing.assert_allclose(X, body.EvalPoseInWorld(ctx).GetAsMatrix4(), atol=1e-12)
+    # the pads touch their discs at the nominal posture: each pad's line is one radius from its disc's centre
+    for f, fc in zip(hand.fingers, grasp.finger_contacts):
+        X = placed[f"/drake/visualizer/hand/{f.name}/link2"]
+        ob = grasp.objects[fc.object]
+        centre = np.r_[ob.position, 0.0]
+        # 1e-9 m: the nominal angles (the middle of the limits) are the design's to round-off
+        assert abs(X[:3, 1] @ (centre - X[:3, 3]) - ob.radius) < 1e-9  # the pad normal +y points at the disc

@@ -1,8 +1,10 @@
 """`rolldrake hand`: keep the hand `track` would generate for a grasp, as an
-SDF file (`track --hand` reads it back) and a drawing."""
+SDF file (`track --hand` reads it back, the same plant to the bit), a
+drawing and a Meshcat page of the file's hand with the grasp's discs."""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from rolldrake.analysis.grasp import GraspError
@@ -12,22 +14,26 @@ from rolldrake.cli.errors import writing
 def register(sub) -> None:
     p = sub.add_parser(
         "hand",
-        help="write the hand `track --grasp GRASP` would generate as DIR/hand.sdf (for `track --hand`) and "
-        "DIR/hand.png",
+        help="write the hand `track --grasp GRASP` would generate as DIR/hand.sdf (for `track --hand`), "
+        "DIR/hand.png and DIR/hand.html (Meshcat)",
     )
     p.add_argument("grasp", metavar="GRASP", help="planar grasp YAML (e.g. models/grasps/fig3c.yaml)")
     p.add_argument("--joints", type=int, help="joints per finger (default 2, as `track --joints`)")
     p.add_argument("--out", default="out/hand", help="output directory (default: out/hand)")
+    p.add_argument(
+        "--meshcat", action="store_true", help="serve the hand in Meshcat on 127.0.0.1 (URL printed) and keep it open"
+    )
     p.set_defaults(func=cmd_hand)
 
 
 def cmd_hand(args) -> int:
+    from rolldrake.cli.runs import keep_meshcat_open
     from rolldrake.inputs.typed import field_name
     from rolldrake.simulation.outputs.hand_plot import save_hand_png
     from rolldrake.simulation.plant.generated_hand import design_hand
     from rolldrake.simulation.plant.hand import HandError
     from rolldrake.simulation.plant.hand_file import hand_sdf
-    from rolldrake.simulation.runs.builders import load_run_grasp
+    from rolldrake.simulation.runs.builders import load_run_grasp, make_meshcat, publish_hand
     from rolldrake.simulation.runs.output import write_atomic, write_text
     from rolldrake.simulation.scenario import Scenario, ScenarioError, check_flag
 
@@ -62,5 +68,15 @@ def cmd_hand(args) -> int:
         out.mkdir(parents=True, exist_ok=True)
         write_text(out / "hand.sdf", text)
         write_atomic(out / "hand.png", lambda p: save_hand_png(p, grasp, designs, title))
-    print(f"wrote {out / 'hand.sdf'}, {out / 'hand.png'} ({len(designs)} fingers, {gen.joints} joints each)")
+        meshcat = make_meshcat(live=args.meshcat)
+        if args.meshcat:
+            print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
+        sc.hand = str(out / "hand.sdf")  # the file just written, parsed as `track --hand` parses it
+        publish_hand(sc, grasp, meshcat)
+        write_atomic(out / "hand.html", lambda p: p.write_text(meshcat.StaticHtml()))
+    print(
+        f"wrote {out / 'hand.sdf'}, {out / 'hand.png'}, {out / 'hand.html'} ({len(designs)} fingers, {gen.joints} "
+        "joints each)"
+    )
+    keep_meshcat_open(args)
     return 0

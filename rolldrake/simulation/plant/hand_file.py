@@ -1,8 +1,10 @@
 """A generated hand kept as an SDF file (`rolldrake hand`): the fingers of
-`generated_hand.design_hand` written with the numbers `add_generated_hand`
-gives the plant, so that the plant parsed from the file is the same
-multibody system (same bodies, joints and actuators in the same order, same
-inertias, joint limits, pad geometry and proximity properties).
+`generated_hand.design_hand` written from the same per-link numbers
+(`generated_hand.finger_layout`) that `add_generated_hand` builds the plant
+from, with the parser's arithmetic, so that the plant parsed from the file
+is the same multibody system to the bit (same bodies, joints and actuators
+in the same order, joint frames, inertias, joint limits, pad geometry and
+proximity properties; docs/decisions/hand-file-round-trip.md).
 
 Each finger is a nested model `hand::<finger>` whose first joint's parent is
 the world (a link `base` welded to it carries only the base's visual); link

@@ -12,6 +12,7 @@ from numpy.polynomial import Polynomial as NpPoly
 from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.polynomial import Polynomial
+from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -242,3 +243,22 @@ def add_meshcat(builder, scene_graph, meshcat, bounds) -> MeshcatVisualizer:
     xmin, xmax, ymin, ymax = bounds
     meshcat.Set2dRenderMode(xmin=xmin, xmax=xmax, ymin=ymin, ymax=ymax)
     return vis
+
+
+def publish_hand(sc: Scenario, grasp: Grasp, meshcat: Meshcat) -> Hand:
+    """Show the scenario's hand (its file, or the generated one) with the
+    grasp's discs in Meshcat, every finger at its nominal posture and each
+    disc at its grasp position, framed as a run's replay (`add_meshcat`,
+    `scene_bounds`). Returns the hand; `meshcat.StaticHtml()` keeps the page."""
+    builder = DiagramBuilder()
+    plant, scene_graph, hand = add_plant_with_hand_and_objects(builder, sc, grasp)
+    add_meshcat(builder, scene_graph, meshcat, scene_bounds(hand, grasp))
+    diagram = builder.Build()
+    root = diagram.CreateDefaultContext()
+    q = np.zeros(plant.num_positions())
+    q[hand.object_q] = np.concatenate([np.r_[o.position, 0.0] for o in grasp.objects])
+    for f in hand.fingers:
+        q[f.q] = f.q_nominal
+    plant.SetPositions(plant.GetMyContextFromRoot(root), q)
+    diagram.ForcedPublish(root)
+    return hand
