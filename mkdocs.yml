@@ -78,6 +78,7 @@ nav:
       - The controller: explanation/controller.md
       - The conditions: explanation/conditions.md
       - The lift: explanation/lift.md
+      - Small and light objects: explanation/small-objects.md
       - Architecture: explanation/architecture.md
   - Decisions:
       - decisions/index.md
