@@ -1,0 +1,358 @@
+"""The workspace before a run: the scenario's moves mapped through the grasp's
+kinematics to joint paths, and the checks that each finger can follow them
+(docs/decisions/workspace-check.md).
+
+The desired trajectory zeta_d(t) is sampled (`motion_samples`), each sample
+mapped to object poses p_B (`initial.object_poses`), and each finger's
+joint path found by continuation (`finger_path`): the pad stays tangent to
+its disc and rolls on it without slip. In the plane both conditions are
+holonomic: with the distal frame T = (x, y, theta), pad direction
+e = (cos theta, sin theta), outward normal n = (-sin theta, cos theta) and
+the disc's centre c, radius r, angle phi,
+
+    n . (c - T) = r                                          (tangent)
+    s = (c - T) . e = s_0 - r ((phi - phi_0) - (theta - theta_0))   (rolling)
+
+where s is the contact point's position along the pad and the subscript 0
+marks the run's start (the pad tangent at the grasp's contact angle, as
+`initial.initial_state` places it). Along the path, per finger: the least
+distance to a joint limit, the contact point's position on the pad, and the
+singularity measure sigma_min(J_j) / rho_j (J_j the 2 x s Jacobian of the
+contact point, the planar D_Fj J_j of eq. 23; rho_j the finger's reach, the
+summed distances from joint to joint to the contact point). A failing check
+refuses the run (`refusal`, raised by the run as a ScenarioError) unless --force.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rolldrake.analysis.grasp import Grasp
+from rolldrake.inputs.errors import InputError
+from rolldrake.simulation.plant.hand import Hand, PlanarFinger
+from rolldrake.simulation.plant.initial import object_poses
+
+#: Singularity threshold: a finger is near-singular when sigma_min(J_j) / rho_j
+#: falls below it (for a two-link finger of equal links touching at its tip,
+#: about 2.5 deg from the stretched or folded posture; the decision page).
+SINGULAR_RATIO = 0.01
+#: Residual below which a continuation step has converged (m and rad).
+PATH_TOL = 1e-11
+#: Reachable ranges: the search's resolution, m for x and y, rad for phi.
+RANGE_RESOLUTION = {"length": 1e-5, "angle": 1e-4}
+
+
+def _move_times(moves, duration: float, per_move: int) -> np.ndarray:
+    ts = [0.0, duration]
+    for mv in moves:
+        ts += list(np.linspace(mv.start, mv.end, per_move + 1))
+        ts.append(mv.end)
+    t = np.unique(np.clip(np.array(ts, float), 0.0, duration))
+    return t
+
+
+def motion_samples(grasp: Grasp, zeta, zeta_nominal, moves, duration: float, per_move: int = 20):
+    """(t (K,), p_B (K, 3m)): zeta_d(t) of the moves (minimum jerk from
+    zeta_nominal, `zeta_desired`) sampled at 0, `duration` and
+    per_move + 1 times over each move's start..end (clipped to the run), each
+    mapped to object poses by `initial.object_poses`. InputError naming the
+    move when the objects cannot be placed."""
+    zeta = tuple(zeta)
+    t = _move_times(moves, duration, per_move)
+    p_B = np.empty((t.size, 3 * grasp.m))
+    for k, tk in enumerate(t):
+        try:
+            p_B[k] = object_poses(grasp, zeta, zeta_desired(zeta_nominal, zeta, moves, tk))
+        except InputError as e:
+            raise InputError(f"{move_at(moves, tk)}: {e}") from None
+    return t, p_B
+
+
+def zeta_desired(zeta0, zeta, moves, t: float) -> np.ndarray:
+    """zeta_d(t) = zeta0 + sum over moves of delta * s((t - start) / (end - start)),
+    s(x) = 10x^3 - 15x^4 + 6x^5 on [0, 1] (0 before, 1 after): the minimum-jerk
+    moves of `builders.minimum_jerk_moves` (the tests hold the two equal)."""
+    z = np.array(zeta0, float)
+    for mv in moves:
+        x = min(max((t - mv.start) / (mv.end - mv.start), 0.0), 1.0)
+        z[list(zeta).index(mv.zeta)] += mv.delta * (10 * x**3 - 15 * x**4 + 6 * x**5)
+    return z
+
+
+def move_at(moves, t: float) -> str:
+    """'moves[k] (right.y by +0.030 m at t = 0.62 s)': the move under way at t
+    (the last one started when none is), or 'the start' before any."""
+    active = [k for k, mv in enumerate(moves) if mv.start - 1e-12 <= t <= mv.end + 1e-12]
+    started = [k for k, mv in enumerate(moves) if mv.start <= t]
+    k = active[-1] if active else (started[-1] if started else None)
+    if k is None:
+        return f"the start (t = {t:.3g} s)"
+    mv = moves[k]
+    unit = "rad" if mv.zeta.endswith(".phi") else "m"
+    return f"moves[{k}] ({mv.zeta} by {mv.delta:+.3g} {unit} at t = {t:.3g} s)"
+
+
+def _frame(finger: PlanarFinger, q):
+    o, T = finger.chain(q)
+    e = np.array([np.cos(T[2]), np.sin(T[2])])
+    n = np.array([-e[1], e[0]])
+    return o, T, e, n
+
+
+def start_contact(finger: PlanarFinger, grasp: Grasp, j: int, p_B0, q0):
+    """Finger j's posture at the run's start, as `initial.initial_state` puts
+    it (pad tangent at c + r u, u the grasp's contact direction, inverse
+    kinematics from q0): (q, s_0, theta_0, phi_0). HandError when it has none."""
+    fc = grasp.finger_contacts[j]
+    i, r = fc.object, grasp.objects[fc.object].radius
+    c = p_B0[3 * i : 3 * i + 2]
+    q = finger.pad_tangent_ik(c + r * fc.direction, -fc.direction, q0)
+    _, T, e, _ = _frame(finger, q)
+    return q, float((c - T[:2]) @ e), float(T[2]), float(p_B0[3 * i + 2])
+
+
+def _residual(finger, q, c, r, phi, s0, theta0, phi0):
+    _, T, e, n = _frame(finger, q)
+    d = c - T[:2]
+    return np.array([n @ d - r, d @ e - s0 + r * ((phi - phi0) - (T[2] - theta0))])
+
+
+def _jacobian(finger, q, c, r, phi, s0, theta0, phi0):
+    """d residual / dq, analytic: joint k turns the distal frame about its origin o_k."""
+    o, T, e, n = _frame(finger, q)
+    d = c - T[:2]
+    J = np.empty((2, finger.s))
+    for k in range(finger.s):
+        dT = np.array([-(T[1] - o[k, 1]), T[0] - o[k, 0]])  # z x (T - o_k)
+        J[0, k] = -e @ d - n @ dT
+        J[1, k] = n @ d - e @ dT - r
+    return J
+
+
+def _follow(finger, q, target, q_home, steps=60):
+    """Newton steps of least norm on the tangent and rolling residuals from q;
+    a redundant finger's null-space steps pull it towards q_home (as the run's
+    self-motion term does). None when it does not converge."""
+    res = _residual(finger, q, *target)
+    for _ in range(steps):
+        J = _jacobian(finger, q, *target)
+        JJt = J @ J.T
+        if np.linalg.cond(JJt) > 1e14:
+            return None
+        Jp = J.T @ np.linalg.inv(JJt)
+        dq = -Jp @ res
+        if finger.s > 2:
+            dq = dq + (np.eye(finger.s) - Jp @ J) @ (q_home - q) * 0.5
+        if np.abs(dq).max() > 0.5:  # a big jump: another branch, or no solution near here
+            dq *= 0.5 / np.abs(dq).max()
+        q = q + dq
+        res = _residual(finger, q, *target)
+        if np.abs(res).max() < PATH_TOL and np.abs(dq).max() < 1e-9:
+            return q
+    return q if np.abs(res).max() < 1e-9 else None
+
+
+def finger_path(finger: PlanarFinger, grasp: Grasp, j: int, p_B, q0) -> np.ndarray:
+    """q (K, s): finger j's joint path along the object poses p_B (K, 3m),
+    by continuation (each sample starts from the previous solution): sample 0
+    as `initial.initial_state` places it (from q0, e.g. the finger's
+    `q_nominal`), then the pad tangent to its disc and rolling on it without
+    slip (the module's equations). Never raises on limits or the pad's ends
+    (the checks decide); rows are NaN from the first sample the finger cannot
+    reach (out of reach, or no start posture at all)."""
+    p_B = np.atleast_2d(np.asarray(p_B, float))
+    q = np.full((p_B.shape[0], finger.s), np.nan)
+    fc = grasp.finger_contacts[j]
+    i, r = fc.object, grasp.objects[fc.object].radius
+    try:
+        q[0], s0, theta0, phi0 = start_contact(finger, grasp, j, p_B[0], q0)
+    except InputError:
+        q[0] = _free_start(finger, grasp, j, p_B[0], q0)
+        if np.isnan(q[0]).any():
+            return q
+        _, T, e, _ = _frame(finger, q[0])
+        s0, theta0, phi0 = float((p_B[0, 3 * i : 3 * i + 2] - T[:2]) @ e), float(T[2]), float(p_B[0, 3 * i + 2])
+    for k in range(1, p_B.shape[0]):
+        target = (p_B[k, 3 * i : 3 * i + 2], r, p_B[k, 3 * i + 2], s0, theta0, phi0)
+        nxt = _follow(finger, q[k - 1], target, q[0])
+        if nxt is None:
+            break
+        q[k] = nxt
+    return q
+
+
+def _free_start(finger, grasp, j, p_B0, q0):
+    """The start posture without pad_tangent_ik's refusals (off the pad or
+    outside the limits: the checks report them); NaN when out of reach."""
+    fc = grasp.finger_contacts[j]
+    i, r = fc.object, grasp.objects[fc.object].radius
+    c = p_B0[3 * i : 3 * i + 2]
+    q = np.array(q0, float)
+    for _ in range(200):
+        res = finger.pad_residual(q, c + r * fc.direction, -fc.direction)
+        if np.abs(res).max() < 1e-12:
+            return q
+        J = np.empty((2, finger.s))
+        for k in range(finger.s):
+            dq = np.zeros(finger.s)
+            dq[k] = 1e-7
+            J[:, k] = (
+                finger.pad_residual(q + dq, c + r * fc.direction, -fc.direction)
+                - finger.pad_residual(q - dq, c + r * fc.direction, -fc.direction)
+            ) / 2e-7
+        q = q - J.T @ np.linalg.solve(J @ J.T + 1e-9 * np.eye(2), res)
+    return np.full(finger.s, np.nan)
+
+
+def pad_position(finger: PlanarFinger, grasp: Grasp, j: int, p_B, q) -> np.ndarray:
+    """s (K,): the contact point's position along the pad (distal x), m."""
+    i = grasp.finger_contacts[j].object
+    out = np.full(len(q), np.nan)
+    for k, qk in enumerate(q):
+        if not np.isnan(qk).any():
+            _, T, e, _ = _frame(finger, qk)
+            out[k] = (p_B[k, 3 * i : 3 * i + 2] - T[:2]) @ e
+    return out
+
+
+def singularity(finger: PlanarFinger, grasp: Grasp, j: int, p_B, q) -> np.ndarray:
+    """sigma_min(J_j) / rho_j (K,): J_j = [z x (P_j - o_k)]_k the contact
+    point's Jacobian (eq. 23's D_Fj J_j in the plane), rho_j the summed
+    distances o_1 -> o_2 -> ... -> o_s -> P_j (the finger's reach)."""
+    fc = grasp.finger_contacts[j]
+    i, r = fc.object, grasp.objects[fc.object].radius
+    out = np.full(len(q), np.nan)
+    for k, qk in enumerate(q):
+        if np.isnan(qk).any():
+            continue
+        o, T, e, n = _frame(finger, qk)
+        P = p_B[k, 3 * i : 3 * i + 2] - r * n
+        J = np.stack([-(P[1] - o[:, 1]), P[0] - o[:, 0]])
+        rho = np.linalg.norm(np.diff(np.vstack([o, P]), axis=0), axis=1).sum()
+        out[k] = np.linalg.svd(J, compute_uv=False)[-1] / rho
+    return out
+
+
+@dataclass
+class FingerWorkspace:
+    """One finger along the motion: its path and the three measures per sample."""
+
+    name: str
+    q: np.ndarray  # (K, s) rad, NaN once out of reach
+    margin: np.ndarray  # (K, s) rad to the nearer limit of each joint (negative: past it)
+    s: np.ndarray  # (K,) m along the pad
+    singular: np.ndarray  # (K,) sigma_min(J_j) / rho_j
+    joints: tuple[str, ...]
+    pad: tuple[float, float] | None
+    q_lower: np.ndarray
+    q_upper: np.ndarray
+
+    def failure(self, k: int) -> str | None:
+        """Why sample k cannot be made ('joint j2 reaches its upper limit
+        (120 deg)', 'the contact point runs off the pad ...', 'near-singular
+        ...', 'out of reach'), or None."""
+        if np.isnan(self.q[k]).any():
+            return "out of reach (the pad cannot stay tangent to its object)"
+        for a in range(self.q.shape[1]):
+            if self.q[k, a] > self.q_upper[a] + 1e-9:
+                return f"joint {self.joints[a]} reaches its upper limit ({np.degrees(self.q_upper[a]):.1f} deg)"
+            if self.q[k, a] < self.q_lower[a] - 1e-9:
+                return f"joint {self.joints[a]} reaches its lower limit ({np.degrees(self.q_lower[a]):.1f} deg)"
+        if self.pad is not None and not (self.pad[0] - 1e-9 <= self.s[k] <= self.pad[1] + 1e-9):
+            end = "upper" if self.s[k] > self.pad[1] else "lower"
+            return (
+                f"the contact point runs off the pad ({self.s[k]:.4f} m along it, past its {end} end; pad "
+                f"{self.pad[0]:.4f}..{self.pad[1]:.4f} m)"
+            )
+        if self.singular[k] < SINGULAR_RATIO:
+            return f"near-singular (sigma_min(J)/reach {self.singular[k]:.3g} < {SINGULAR_RATIO:g})"
+        return None
+
+    def limit_kind(self, k: int) -> str:
+        """A short name of sample k's failure: 'joint j2', 'pad end', 'singular', 'out of reach'."""
+        why = self.failure(k) or ""
+        if why.startswith("joint"):
+            return f"finger {self.name} {why.split(' reaches')[0]}"
+        if "pad" in why and "off" in why:
+            return f"finger {self.name} pad end"
+        if why.startswith("near-singular"):
+            return f"finger {self.name} singular"
+        return f"finger {self.name} out of reach"
+
+
+@dataclass
+class WorkspaceReport:
+    """Per finger along the motion (t, p_B): path and measures; `first_failure`."""
+
+    t: np.ndarray
+    p_B: np.ndarray
+    fingers: list[FingerWorkspace] = field(default_factory=list)
+
+    def first_failure(self) -> tuple[int, FingerWorkspace, str] | None:
+        """(sample, finger, why) of the earliest failing sample, or None."""
+        for k in range(self.t.size):
+            for f in self.fingers:
+                why = f.failure(k)
+                if why:
+                    return k, f, why
+        return None
+
+    def summary(self) -> dict:
+        """Per finger: least joint margin [rad], pad travel [m], least singularity measure."""
+        return {
+            f.name: {
+                "min_joint_margin": float(np.nanmin(f.margin)) if np.isfinite(f.margin).any() else None,
+                "pad_s": [float(np.nanmin(f.s)), float(np.nanmax(f.s))] if np.isfinite(f.s).any() else None,
+                "pad": list(f.pad) if f.pad is not None else None,
+                "min_singularity": float(np.nanmin(f.singular)) if np.isfinite(f.singular).any() else None,
+            }
+            for f in self.fingers
+        }
+
+
+def measure(hand: Hand, grasp: Grasp, t, p_B, q0s=None) -> WorkspaceReport:
+    """The report along given samples (t, p_B); q0s: each finger's start guess (q_nominal)."""
+    rep = WorkspaceReport(np.asarray(t, float), p_B)
+    for j, f in enumerate(hand.fingers):
+        q = finger_path(f, grasp, j, p_B, f.q_nominal if q0s is None else q0s[j])
+        rep.fingers.append(_finger_report(f, grasp, j, p_B, q))
+    return rep
+
+
+def _finger_report(f, grasp, j, p_B, q) -> FingerWorkspace:
+    with np.errstate(invalid="ignore"):
+        margin = np.minimum(q - f.q_lower, f.q_upper - q)
+    return FingerWorkspace(
+        f.name,
+        q,
+        margin,
+        pad_position(f, grasp, j, p_B, q),
+        singularity(f, grasp, j, p_B, q),
+        f.joints,
+        f.pad,
+        f.q_lower,
+        f.q_upper,
+    )
+
+
+def check_workspace(hand: Hand, grasp: Grasp, zeta, zeta_nominal, moves, duration: float) -> WorkspaceReport:
+    """Every finger along the scenario's whole motion (`motion_samples`,
+    `finger_path`): joint-limit margins, the contact point on the pad, the
+    singularity measure. InputError naming the move when the objects cannot
+    be placed; otherwise the report (its `first_failure` says whether the
+    motion can be made)."""
+    t, p_B = motion_samples(grasp, zeta, zeta_nominal, moves, duration)
+    return measure(hand, grasp, t, p_B)
+
+
+def refusal(rep: WorkspaceReport, moves) -> str | None:
+    """One line naming the move, the finger and the limit of the report's
+    first failing sample ('moves[1] (right.y by +0.03 m at t = 0.62 s):
+    finger f2: joint j2 reaches its upper limit (120.0 deg)'), or None."""
+    bad = rep.first_failure()
+    if bad is None:
+        return None
+    k, f, why = bad
+    return f"{move_at(moves, rep.t[k])}: finger {f.name}: {why}"
