@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rolldrake.analysis.grasp import Grasp
+from rolldrake.analysis.motion import selection_matrix
 from rolldrake.inputs.errors import InputError
 from rolldrake.simulation.plant.hand import Hand, PlanarFinger
 from rolldrake.simulation.plant.initial import object_poses
@@ -55,19 +56,66 @@ def _move_times(moves, duration: float, per_move: int) -> np.ndarray:
 
 def motion_samples(grasp: Grasp, zeta, zeta_nominal, moves, duration: float, per_move: int = 20):
     """(t (K,), p_B (K, 3m)): zeta_d(t) of the moves (minimum jerk from
-    zeta_nominal, `zeta_desired`) sampled at 0, `duration` and
-    per_move + 1 times over each move's start..end (clipped to the run), each
-    mapped to object poses by `initial.object_poses`. InputError naming the
-    move when the objects cannot be placed."""
+    zeta_nominal, `zeta_desired`) sampled at 0, `duration` and per_move + 1
+    times over each move's start..end (clipped to the run), mapped to object
+    poses: sample 0 by `initial.object_poses` (the run's start), the others
+    by `rolled_poses` (continuation from the previous sample). InputError
+    naming the move when the objects cannot be placed."""
     zeta = tuple(zeta)
     t = _move_times(moves, duration, per_move)
     p_B = np.empty((t.size, 3 * grasp.m))
     for k, tk in enumerate(t):
+        target = zeta_desired(zeta_nominal, zeta, moves, tk)
         try:
-            p_B[k] = object_poses(grasp, zeta, zeta_desired(zeta_nominal, zeta, moves, tk))
+            p_B[k] = (
+                object_poses(grasp, zeta, target) if k == 0 else rolled_poses(grasp, zeta, target, p_B[k - 1], p_B[0])
+            )
         except InputError as e:
             raise InputError(f"{move_at(moves, tk)}: {e}") from None
     return t, p_B
+
+
+def rolled_poses(grasp: Grasp, zeta, target, p_prev, p_ref) -> np.ndarray:
+    """p_B with E_B p_B = target, every listed pair of objects touching and
+    rolling on each other without slip since the poses p_ref: for discs i, l
+    with beta the angle of c_i - c_l,
+
+        |c_i - c_l| = r_i + r_l,  (r_i + r_l) beta - r_i phi_i - r_l phi_l = its value at p_ref
+
+    (the tangential components of the contact velocities agree). Under
+    Conditions 1-2 these I_M + 2r equations fix the 3m coordinates that
+    `initial.object_poses` leaves free (for Fig. 3(c): phi_B2 turns by
+    2 r dbeta / r as right.y rises). Newton's method from p_prev; InputError
+    when it does not converge."""
+    E_B = selection_matrix(grasp, tuple(zeta))
+    p = np.array(p_prev, float)
+    pairs = [(oc.i, oc.l, grasp.objects[oc.i].radius, grasp.objects[oc.l].radius) for oc in grasp.object_contacts]
+
+    def beta(q, i, l):
+        d = q[3 * i : 3 * i + 2] - q[3 * l : 3 * l + 2]
+        return np.arctan2(d[1], d[0])
+
+    for _ in range(50):
+        res, J = [E_B @ p - target], [E_B]
+        for i, l, ri, rl in pairs:
+            d = p[3 * i : 3 * i + 2] - p[3 * l : 3 * l + 2]
+            dist = np.linalg.norm(d)
+            u, tang = d / dist, np.array([-d[1], d[0]]) / dist**2  # d beta / d c_i
+            db = (beta(p, i, l) - beta(p_ref, i, l) + np.pi) % (2 * np.pi) - np.pi
+            roll = (ri + rl) * db - ri * (p[3 * i + 2] - p_ref[3 * i + 2]) - rl * (p[3 * l + 2] - p_ref[3 * l + 2])
+            rows = np.zeros((2, p.size))
+            rows[0, 3 * i : 3 * i + 2], rows[0, 3 * l : 3 * l + 2] = u, -u
+            rows[1, 3 * i : 3 * i + 2], rows[1, 3 * l : 3 * l + 2] = (ri + rl) * tang, -(ri + rl) * tang
+            rows[1, 3 * i + 2], rows[1, 3 * l + 2] = -ri, -rl
+            res.append([dist - ri - rl, roll])
+            J.append(rows)
+        res = np.concatenate(res)
+        if np.abs(res).max() < 1e-13:
+            return p
+        p = p - np.linalg.lstsq(np.vstack(J), res, rcond=None)[0]
+    if np.abs(res).max() < 1e-10:
+        return p
+    raise InputError("the objects cannot be placed at this zeta while keeping their contacts")
 
 
 def zeta_desired(zeta0, zeta, moves, t: float) -> np.ndarray:
@@ -164,23 +212,37 @@ def finger_path(finger: PlanarFinger, grasp: Grasp, j: int, p_B, q0) -> np.ndarr
     reach (out of reach, or no start posture at all)."""
     p_B = np.atleast_2d(np.asarray(p_B, float))
     q = np.full((p_B.shape[0], finger.s), np.nan)
-    fc = grasp.finger_contacts[j]
-    i, r = fc.object, grasp.objects[fc.object].radius
-    try:
-        q[0], s0, theta0, phi0 = start_contact(finger, grasp, j, p_B[0], q0)
-    except InputError:
-        q[0] = _free_start(finger, grasp, j, p_B[0], q0)
-        if np.isnan(q[0]).any():
-            return q
-        _, T, e, _ = _frame(finger, q[0])
-        s0, theta0, phi0 = float((p_B[0, 3 * i : 3 * i + 2] - T[:2]) @ e), float(T[2]), float(p_B[0, 3 * i + 2])
+    q[0], ref = _start(finger, grasp, j, p_B[0], q0)
+    if ref is None:
+        return q
     for k in range(1, p_B.shape[0]):
-        target = (p_B[k, 3 * i : 3 * i + 2], r, p_B[k, 3 * i + 2], s0, theta0, phi0)
-        nxt = _follow(finger, q[k - 1], target, q[0])
+        nxt = _step(finger, grasp, j, ref, q[k - 1], p_B[k], q[0])
         if nxt is None:
             break
         q[k] = nxt
     return q
+
+
+def _start(finger, grasp, j, p_B0, q0):
+    """(q, ref): the start posture and the rolling's reference (s_0, theta_0,
+    phi_0); (NaN, None) when the finger cannot touch its object at all."""
+    i = grasp.finger_contacts[j].object
+    try:
+        q, s0, theta0, phi0 = start_contact(finger, grasp, j, p_B0, q0)
+        return q, (s0, theta0, phi0)
+    except InputError:
+        q = _free_start(finger, grasp, j, p_B0, q0)
+    if np.isnan(q).any():
+        return q, None
+    _, T, e, _ = _frame(finger, q)
+    return q, (float((p_B0[3 * i : 3 * i + 2] - T[:2]) @ e), float(T[2]), float(p_B0[3 * i + 2]))
+
+
+def _step(finger, grasp, j, ref, q_prev, p_Bk, q_home):
+    """Finger j's posture at object poses p_Bk, continued from q_prev; None out of reach."""
+    i = grasp.finger_contacts[j].object
+    target = (p_Bk[3 * i : 3 * i + 2], grasp.objects[i].radius, p_Bk[3 * i + 2], *ref)
+    return _follow(finger, np.asarray(q_prev, float), target, q_home)
 
 
 def _free_start(finger, grasp, j, p_B0, q0):
