@@ -21,6 +21,12 @@ def register(sub) -> None:
         help="theta_dot = J_F^+ C (zeta_d_dot + K (zeta_d - zeta)) instead of eq. 28",
     )
     p.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's)")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="simulate a grasp that fails Condition 1 or 3, or moves the workspace check refuses (a joint limit, "
+        "a contact running off its pad, a near-singular or unreachable finger posture)",
+    )
     p.add_argument("--out", default="out/experiment", help="output directory (default: out/experiment)")
     p.add_argument("--meshcat", action="store_true", help="keep the Meshcat server open after the run")
     p.set_defaults(func=cmd_experiment)
@@ -49,9 +55,11 @@ def cmd_experiment(args) -> int:
             sc.duration = args.duration
             validate(sc)
             validate_experiment(sc)
-        result, written = simulate_and_write(
-            args, sc, out, make_experiment_diagram, simulate_experiment, write_experiment_outputs
-        )
+
+        def make(sc, meshcat, stop=None):
+            return make_experiment_diagram(sc, meshcat, force=getattr(args, "force", False), stop=stop)
+
+        result, written = simulate_and_write(args, sc, out, make, simulate_experiment, write_experiment_outputs)
     s = result.summary
     stop = getattr(args, "stop", None)
     if stop:  # during the run or while writing its outputs: one line, the outputs up to then

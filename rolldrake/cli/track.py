@@ -28,7 +28,18 @@ def register(sub) -> None:
     )
     p.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's)")
     p.add_argument("--contact", choices=("point", "hydroelastic"), help="override the scenario's contact model")
-    p.add_argument("--force", action="store_true", help="simulate a grasp that fails Condition 1 or 3")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="simulate a grasp that fails Condition 1 or 3, or moves the workspace check refuses (a joint limit, "
+        "a contact running off its pad, a near-singular or unreachable finger posture)",
+    )
+    p.add_argument(
+        "--ranges",
+        action="store_true",
+        help="print how far each zeta component can move alone from the grasp's configuration before the workspace "
+        "check fails, and the limit met each way; exit without simulating",
+    )
     p.add_argument("--out", default="out/track", help="output directory (default: out/track)")
     p.add_argument(
         "--meshcat",
@@ -86,6 +97,11 @@ def cmd_track(args) -> int:
     from rolldrake.simulation.runs.stop import StopRequest
     from rolldrake.simulation.runs.tracking import OUTPUT_FILES
 
+    if getattr(args, "ranges", False):  # no run: the outputs of an earlier one stay
+        from rolldrake.simulation.runs.tracking import workspace_ranges
+
+        print("\n".join(workspace_ranges(load_inputs(args, args.force), args.force)))
+        return 0
     out = Path(args.out)
     # SIGINT, SIGTERM: the run ends at its next log sample, outputs complete (installed by main() already)
     stop = getattr(args, "stop", None)

@@ -36,9 +36,9 @@ from rolldrake.simulation.plant.hand import Hand, PlanarFinger
 from rolldrake.simulation.plant.initial import object_poses
 
 #: Singularity threshold: a finger is near-singular when sigma_min(J_j) / rho_j
-#: falls below it (for a two-link finger of equal links touching at its tip,
-#: about 2.5 deg from the stretched or folded posture; the decision page).
-SINGULAR_RATIO = 0.01
+#: falls below it (for models/finger.sdf touching at the middle of its pad,
+#: 5.4 deg from the stretched posture; docs/decisions/workspace-check.md).
+SINGULAR_RATIO = 0.02
 #: Residual below which a continuation step has converged (m and rad).
 PATH_TOL = 1e-11
 #: Reachable ranges: the search's resolution, m for x and y, rad for phi.
@@ -54,18 +54,26 @@ def _move_times(moves, duration: float, per_move: int) -> np.ndarray:
     return t
 
 
-def motion_samples(grasp: Grasp, zeta, zeta_nominal, moves, duration: float, per_move: int = 20):
+def motion_samples(grasp: Grasp, zeta, zeta_nominal, moves, duration: float, per_move: int = 20, initial_error=None):
     """(t (K,), p_B (K, 3m)): zeta_d(t) of the moves (minimum jerk from
     zeta_nominal, `zeta_desired`) sampled at 0, `duration` and per_move + 1
     times over each move's start..end (clipped to the run), mapped to object
     poses: sample 0 by `initial.object_poses` (the run's start), the others
-    by `rolled_poses` (continuation from the previous sample). InputError
-    naming the move when the objects cannot be placed."""
+    by `rolled_poses` (continuation from the previous sample). With an
+    initial_error (I_M, zeta order) the run starts at zeta_d(0) + initial_error:
+    the first per_move samples (all at t = 0) go from there to zeta_d(0) in
+    a straight line (the settling; the rolling makes the poses reached later
+    depend on where the run starts, not on the path of the settling).
+    InputError naming the move when the objects cannot be placed."""
     zeta = tuple(zeta)
     t = _move_times(moves, duration, per_move)
+    targets = [zeta_desired(zeta_nominal, zeta, moves, tk) for tk in t]
+    if initial_error is not None and np.any(np.asarray(initial_error, float) != 0.0):  # exact: no error given
+        err = np.asarray(initial_error, float)
+        targets = [targets[0] + (1 - a) * err for a in np.linspace(0.0, 1.0, per_move + 1)[:-1]] + targets
+        t = np.concatenate([np.zeros(per_move), t])
     p_B = np.empty((t.size, 3 * grasp.m))
-    for k, tk in enumerate(t):
-        target = zeta_desired(zeta_nominal, zeta, moves, tk)
+    for k, (tk, target) in enumerate(zip(t, targets)):
         try:
             p_B[k] = (
                 object_poses(grasp, zeta, target) if k == 0 else rolled_poses(grasp, zeta, target, p_B[k - 1], p_B[0])
@@ -216,7 +224,7 @@ def finger_path(finger: PlanarFinger, grasp: Grasp, j: int, p_B, q0) -> np.ndarr
     if ref is None:
         return q
     for k in range(1, p_B.shape[0]):
-        nxt = _step(finger, grasp, j, ref, q[k - 1], p_B[k], q[0])
+        nxt = _step(finger, grasp, j, ref, q[k - 1], p_B[k], q[0], p_B[k - 1])
         if nxt is None:
             break
         q[k] = nxt
@@ -238,11 +246,19 @@ def _start(finger, grasp, j, p_B0, q0):
     return q, (float((p_B0[3 * i : 3 * i + 2] - T[:2]) @ e), float(T[2]), float(p_B0[3 * i + 2]))
 
 
-def _step(finger, grasp, j, ref, q_prev, p_Bk, q_home):
-    """Finger j's posture at object poses p_Bk, continued from q_prev; None out of reach."""
+def _step(finger, grasp, j, ref, q_prev, p_Bk, q_home, p_prev=None, depth: int = 6):
+    """Finger j's posture at object poses p_Bk, continued from q_prev (at
+    poses p_prev); a step that does not converge is halved (up to `depth`
+    times, along the straight line from p_prev) before the finger counts as
+    out of reach (None)."""
     i = grasp.finger_contacts[j].object
     target = (p_Bk[3 * i : 3 * i + 2], grasp.objects[i].radius, p_Bk[3 * i + 2], *ref)
-    return _follow(finger, np.asarray(q_prev, float), target, q_home)
+    q = _follow(finger, np.asarray(q_prev, float), target, q_home)
+    if q is not None or p_prev is None or depth == 0:
+        return q
+    mid = 0.5 * (np.asarray(p_prev) + np.asarray(p_Bk))
+    q_mid = _step(finger, grasp, j, ref, q_prev, mid, q_home, p_prev, depth - 1)
+    return None if q_mid is None else _step(finger, grasp, j, ref, q_mid, p_Bk, q_home, mid, depth - 1)
 
 
 def _free_start(finger, grasp, j, p_B0, q0):
@@ -316,7 +332,7 @@ class FingerWorkspace:
         (120 deg)', 'the contact point runs off the pad ...', 'near-singular
         ...', 'out of reach'), or None."""
         if np.isnan(self.q[k]).any():
-            return "out of reach (the pad cannot stay tangent to its object)"
+            return "out of reach (the pad cannot stay tangent to its object past a singular posture)"
         for a in range(self.q.shape[1]):
             if self.q[k, a] > self.q_upper[a] + 1e-9:
                 return f"joint {self.joints[a]} reaches its upper limit ({np.degrees(self.q_upper[a]):.1f} deg)"
@@ -351,6 +367,7 @@ class WorkspaceReport:
     t: np.ndarray
     p_B: np.ndarray
     fingers: list[FingerWorkspace] = field(default_factory=list)
+    settle: int = 0  # the first samples: from zeta_d(0) + initial_error to zeta_d(0)
 
     def first_failure(self) -> tuple[int, FingerWorkspace, str] | None:
         """(sample, finger, why) of the earliest failing sample, or None."""
@@ -399,14 +416,19 @@ def _finger_report(f, grasp, j, p_B, q) -> FingerWorkspace:
     )
 
 
-def check_workspace(hand: Hand, grasp: Grasp, zeta, zeta_nominal, moves, duration: float) -> WorkspaceReport:
-    """Every finger along the scenario's whole motion (`motion_samples`,
-    `finger_path`): joint-limit margins, the contact point on the pad, the
-    singularity measure. InputError naming the move when the objects cannot
-    be placed; otherwise the report (its `first_failure` says whether the
-    motion can be made)."""
-    t, p_B = motion_samples(grasp, zeta, zeta_nominal, moves, duration)
-    return measure(hand, grasp, t, p_B)
+def check_workspace(
+    hand: Hand, grasp: Grasp, zeta, zeta_nominal, moves, duration: float, initial_error=None
+) -> WorkspaceReport:
+    """Every finger along the scenario's whole motion (`motion_samples`, from
+    zeta_d(0) + initial_error when given; `finger_path`): joint-limit
+    margins, the contact point on the pad, the singularity measure.
+    InputError naming the move when the objects cannot be placed; otherwise
+    the report (its `first_failure` says whether the motion can be made)."""
+    per_move = 20
+    t, p_B = motion_samples(grasp, zeta, zeta_nominal, moves, duration, per_move, initial_error)
+    rep = measure(hand, grasp, t, p_B)
+    rep.settle = t.size - _move_times(moves, duration, per_move).size
+    return rep
 
 
 def refusal(rep: WorkspaceReport, moves) -> str | None:
@@ -417,4 +439,107 @@ def refusal(rep: WorkspaceReport, moves) -> str | None:
     if bad is None:
         return None
     k, f, why = bad
-    return f"{move_at(moves, rep.t[k])}: finger {f.name}: {why}"
+    where = "initial_error (the run's start, settling to zeta_d(0))" if k < rep.settle else move_at(moves, rep.t[k])
+    return f"{where}: finger {f.name}: {why}"
+
+
+#: Reachable ranges: the scan's step (times the smallest radius for x and y;
+#: rad for phi) and its extent (times the largest radius; rad for phi).
+RANGE_STEP = {"length": 0.05, "angle": 0.02}
+RANGE_EXTENT = {"length": 2.0, "angle": np.pi}
+
+
+def _one_sample(hand, grasp, p_Bk, qs) -> tuple[str, str] | None:
+    """(kind, why) of the first finger failing at poses p_Bk with postures qs, or None."""
+    for j, f in enumerate(hand.fingers):
+        rep = _finger_report(f, grasp, j, p_Bk[None], np.atleast_2d(qs[j]))
+        why = rep.failure(0)
+        if why:
+            return rep.limit_kind(0), f"finger {f.name}: {why}"
+    return None
+
+
+def reachable_limits(hand: Hand, grasp: Grasp, zeta, zeta_nominal, component: str, initial_error=None):
+    """(lo, hi, why_lo, why_hi): how far zeta component `component` can move
+    alone (the others held at zeta_nominal) from the grasp's nominal before a
+    check of `check_workspace` fails, each way, and the limit met ('finger f1
+    joint j2', 'finger f4 pad end', 'finger f2 singular', 'objects', or None
+    when nothing fails within RANGE_EXTENT). A continuation along the line
+    (steps of RANGE_STEP) finds the first failing step; bisection between it
+    and the last good one narrows the bound to RANGE_RESOLUTION (the bound
+    returned is the last good value, so a move to it passes the check).
+    With an initial_error the motion starts there, as `check_workspace`'s."""
+    zeta = tuple(zeta)
+    c = zeta.index(component)
+    radii = [o.radius for o in grasp.objects]
+    kind = "angle" if component.endswith(".phi") else "length"
+    step = RANGE_STEP[kind] * (min(radii) if kind == "length" else 1.0)
+    extent = RANGE_EXTENT[kind] * (max(radii) if kind == "length" else 1.0)
+    tol = RANGE_RESOLUTION[kind]
+    z0 = np.asarray(zeta_nominal, float)
+    t, p_path = motion_samples(grasp, zeta, z0, [], 0.0, 20, initial_error)  # the start, settled to zeta_nominal
+    start = measure(hand, grasp, t, p_path)
+    starts = [_start(f, grasp, j, p_path[0], f.q_nominal) for j, f in enumerate(hand.fingers)]
+    p0, q_home = p_path[0], [q for q, _ in starts]
+    bad0 = start.first_failure()
+    if bad0 is not None:
+        why = bad0[1].limit_kind(bad0[0])
+        return 0.0, 0.0, why, why
+    p_nom, q_nom = p_path[-1], [f.q[-1] for f in start.fingers]
+
+    def advance(delta, p_prev, q_prev):
+        """(p_B, qs, failure kind or None) at delta, continued from (p_prev, q_prev)."""
+        z = z0.copy()
+        z[c] += delta
+        try:
+            p = rolled_poses(grasp, zeta, z, p_prev, p0)
+        except InputError:
+            return None, None, "objects"
+        qs = []
+        for j, f in enumerate(hand.fingers):
+            q = _step(f, grasp, j, starts[j][1], q_prev[j], p, q_home[j], p_prev)
+            if q is None:
+                return p, None, f"finger {f.name} out of reach"
+            qs.append(q)
+        bad = _one_sample(hand, grasp, p, qs)
+        return p, qs, bad[0] if bad else None
+
+    out = []
+    for sign in (-1.0, 1.0):
+        good, p, qs, why = 0.0, p_nom, q_nom, None
+        while abs(good) < extent - 1e-12:
+            trial = sign * min(abs(good) + step, extent)
+            p1, qs1, why = advance(trial, p, qs)
+            if why is None:
+                good, p, qs = trial, p1, qs1
+                continue
+            bad = trial
+            while abs(bad - good) > tol:
+                mid = 0.5 * (good + bad)
+                p1, qs1, w = advance(mid, p, qs)
+                if w is None:
+                    good, p, qs = mid, p1, qs1
+                else:
+                    bad, why = mid, w
+            break
+        out.append((good, why))
+    (lo, why_lo), (hi, why_hi) = out
+    return lo, hi, why_lo, why_hi
+
+
+def reachable_range(
+    hand: Hand, grasp: Grasp, zeta, zeta_nominal, component: str, initial_error=None
+) -> tuple[float, float]:
+    """(lo, hi): the offsets from zeta_nominal that zeta component `component`
+    can take alone before a workspace check fails (`reachable_limits`)."""
+    return reachable_limits(hand, grasp, zeta, zeta_nominal, component, initial_error)[:2]
+
+
+def range_line(component: str, lo: float, hi: float, why_lo, why_hi) -> str:
+    """'right.y: -0.0123 .. +0.0153 m (lower: finger f1 joint j2; upper: finger f4 pad end)'."""
+    unit, fmt = ("rad", "+.4f") if component.endswith(".phi") else ("m", "+.4f")
+
+    def limit(w):
+        return w or "none within the search"
+
+    return f"{component}: {lo:{fmt}} .. {hi:{fmt}} {unit} (lower: {limit(why_lo)}; upper: {limit(why_hi)})"

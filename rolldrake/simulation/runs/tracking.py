@@ -21,6 +21,14 @@ from rolldrake.analysis.report import Report
 from rolldrake.inputs.errors import InputError
 from rolldrake.simulation.plant.hand import Hand
 from rolldrake.simulation.plant.initial import initial_state, object_poses
+from rolldrake.simulation.plant.workspace import (
+    RANGE_RESOLUTION,
+    WorkspaceReport,
+    check_workspace,
+    range_line,
+    reachable_limits,
+    refusal,
+)
 from rolldrake.simulation.runs import output
 from rolldrake.simulation.runs.base import (
     RunResult,
@@ -99,7 +107,8 @@ def build_zeta_run(
     (tracking, experiment): plant with hand and discs (`customize(plant)`
     before it is finalized), zeta estimator, desired trajectory, the run's
     controller, contact monitor, run checks, loggers, extra ports and (with a
-    Meshcat) the visualizer. `add_controller(builder, plant, hand, grasp,
+    Meshcat) the visualizer; unless force, the moves are first checked
+    against the hand's workspace (`require_workspace`). `add_controller(builder, plant, hand, grasp,
     estimator, desired_port, zeta)` adds the controller and returns it, its
     ports to log ({"tau": ..., ...}) and `system`'s further fields."""
     grasp, report = load_run_grasp(sc, force)
@@ -108,6 +117,8 @@ def build_zeta_run(
     builder = DiagramBuilder()
     plant, scene_graph, hand = add_plant_with_hand_and_objects(builder, sc, grasp, customize=customize)
     zeta_nominal = report.motion.E_B @ np.concatenate([np.r_[o.position, 0.0] for o in grasp.objects])
+    if not force:
+        require_workspace(sc, hand, grasp, zeta, zeta_nominal)
     estimator = add_estimator(builder, plant, hand, grasp, zeta)
     desired = add_desired_trajectory(builder, zeta_nominal, zeta, sc.moves, sc.duration)
     controller, ports, more = add_controller(builder, plant, hand, grasp, estimator, desired.get_output_port(), zeta)
@@ -127,6 +138,46 @@ def build_zeta_run(
     diagram.set_name(name)
     parts = (grasp, report, zeta, zeta_nominal, estimator, controller, monitor, checks, desired, loggers, visualizer)
     return system(diagram, plant, scene_graph, hand, *parts, **more)
+
+
+def require_workspace(sc: Scenario, hand: Hand, grasp: Grasp, zeta, zeta_nominal) -> WorkspaceReport:
+    """`workspace.check_workspace` on the scenario's moves from its start
+    (zeta_d(0) + initial_error); a ScenarioError of
+    one line ('FILE: moves[0] (right.y by +0.03 m at t = 0.62 s): finger f4:
+    the contact point runs off the pad (...); --force simulates it anyway')
+    when a finger cannot follow them (joint limit, pad end, near-singular,
+    out of reach) or the objects cannot be placed."""
+    try:
+        err = [sc.initial_error.get(z, 0.0) for z in zeta]
+        rep = check_workspace(hand, grasp, zeta, zeta_nominal, sc.moves, sc.duration, err)
+        why = refusal(rep, sc.moves)
+    except InputError as e:
+        why = str(e)
+    if why:
+        raise ScenarioError(f"{sc.source}: {why}; --force simulates it anyway")
+    return rep
+
+
+def workspace_ranges(sc: Scenario, force: bool = False) -> list[str]:
+    """A heading and one line per zeta component: how far it can move alone
+    from the grasp's nominal (the run starting at zeta_d(0) + the scenario's
+    initial_error, as `require_workspace` checks it) before a workspace check
+    fails, and the limit met each way (`workspace.reachable_limits`,
+    `workspace.range_line`)."""
+    grasp, report = load_run_grasp(sc, force)
+    plant, scene_graph, hand = add_plant_with_hand_and_objects(DiagramBuilder(), sc, grasp)
+    zeta = report.motion.zeta
+    zeta_nominal = report.motion.E_B @ np.concatenate([np.r_[o.position, 0.0] for o in grasp.objects])
+    err = [sc.initial_error.get(z, 0.0) for z in zeta]
+    head = (
+        f"{sc.source}: each zeta component alone from the grasp's configuration, the run starting at "
+        f"initial_error {dict(sc.initial_error) or 0} (resolution {RANGE_RESOLUTION['length']:g} m, "
+        f"{RANGE_RESOLUTION['angle']:g} rad):"
+    )
+    try:
+        return [head] + [range_line(z, *reachable_limits(hand, grasp, zeta, zeta_nominal, z, err)) for z in zeta]
+    except InputError as e:  # the grasp's own configuration cannot be placed
+        raise ScenarioError(f"{sc.source}: {e}") from None
 
 
 def initial_plant_state(ts: TrackingSystem, sc: Scenario) -> np.ndarray:
