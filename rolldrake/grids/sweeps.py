@@ -272,7 +272,7 @@ def tracking_cell(cell: dict) -> dict:
     t0 = time.perf_counter()
     try:
         sc, _ = cell_scenario(cell)
-        ts = make_tracking_diagram(sc)
+        ts = make_tracking_diagram(sc, workspace=False)  # the cell's run, not the workspace check, says how it ends
         result = simulate_tracking(ts, sc, progress=False, deadline=deadline())
     except InputError as e:
         raise CellFailure(str(e)) from None

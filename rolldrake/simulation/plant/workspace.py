@@ -41,8 +41,6 @@ from rolldrake.simulation.plant.initial import object_poses
 SINGULAR_RATIO = 0.02
 #: Residual below which a continuation step has converged (m and rad).
 PATH_TOL = 1e-11
-#: Reachable ranges: the search's resolution, m for x and y, rad for phi.
-RANGE_RESOLUTION = {"length": 1e-5, "angle": 1e-4}
 
 
 def _move_times(moves, duration: float, per_move: int) -> np.ndarray:
@@ -220,18 +218,18 @@ def finger_path(finger: PlanarFinger, grasp: Grasp, j: int, p_B, q0) -> np.ndarr
     reach (out of reach, or no start posture at all)."""
     p_B = np.atleast_2d(np.asarray(p_B, float))
     q = np.full((p_B.shape[0], finger.s), np.nan)
-    q[0], ref = _start(finger, grasp, j, p_B[0], q0)
+    q[0], ref = start_posture(finger, grasp, j, p_B[0], q0)
     if ref is None:
         return q
     for k in range(1, p_B.shape[0]):
-        nxt = _step(finger, grasp, j, ref, q[k - 1], p_B[k], q[0], p_B[k - 1])
+        nxt = step_posture(finger, grasp, j, ref, q[k - 1], p_B[k], q[0], p_B[k - 1])
         if nxt is None:
             break
         q[k] = nxt
     return q
 
 
-def _start(finger, grasp, j, p_B0, q0):
+def start_posture(finger, grasp, j, p_B0, q0):
     """(q, ref): the start posture and the rolling's reference (s_0, theta_0,
     phi_0); (NaN, None) when the finger cannot touch its object at all."""
     i = grasp.finger_contacts[j].object
@@ -246,7 +244,7 @@ def _start(finger, grasp, j, p_B0, q0):
     return q, (float((p_B0[3 * i : 3 * i + 2] - T[:2]) @ e), float(T[2]), float(p_B0[3 * i + 2]))
 
 
-def _step(finger, grasp, j, ref, q_prev, p_Bk, q_home, p_prev=None, depth: int = 6):
+def step_posture(finger, grasp, j, ref, q_prev, p_Bk, q_home, p_prev=None, depth: int = 6):
     """Finger j's posture at object poses p_Bk, continued from q_prev (at
     poses p_prev); a step that does not converge is halved (up to `depth`
     times, along the straight line from p_prev) before the finger counts as
@@ -257,8 +255,8 @@ def _step(finger, grasp, j, ref, q_prev, p_Bk, q_home, p_prev=None, depth: int =
     if q is not None or p_prev is None or depth == 0:
         return q
     mid = 0.5 * (np.asarray(p_prev) + np.asarray(p_Bk))
-    q_mid = _step(finger, grasp, j, ref, q_prev, mid, q_home, p_prev, depth - 1)
-    return None if q_mid is None else _step(finger, grasp, j, ref, q_mid, p_Bk, q_home, mid, depth - 1)
+    q_mid = step_posture(finger, grasp, j, ref, q_prev, mid, q_home, p_prev, depth - 1)
+    return None if q_mid is None else step_posture(finger, grasp, j, ref, q_mid, p_Bk, q_home, mid, depth - 1)
 
 
 def _free_start(finger, grasp, j, p_B0, q0):
@@ -396,11 +394,11 @@ def measure(hand: Hand, grasp: Grasp, t, p_B, q0s=None) -> WorkspaceReport:
     rep = WorkspaceReport(np.asarray(t, float), p_B)
     for j, f in enumerate(hand.fingers):
         q = finger_path(f, grasp, j, p_B, f.q_nominal if q0s is None else q0s[j])
-        rep.fingers.append(_finger_report(f, grasp, j, p_B, q))
+        rep.fingers.append(finger_report(f, grasp, j, p_B, q))
     return rep
 
 
-def _finger_report(f, grasp, j, p_B, q) -> FingerWorkspace:
+def finger_report(f, grasp, j, p_B, q) -> FingerWorkspace:
     with np.errstate(invalid="ignore"):
         margin = np.minimum(q - f.q_lower, f.q_upper - q)
     return FingerWorkspace(
@@ -441,105 +439,3 @@ def refusal(rep: WorkspaceReport, moves) -> str | None:
     k, f, why = bad
     where = "initial_error (the run's start, settling to zeta_d(0))" if k < rep.settle else move_at(moves, rep.t[k])
     return f"{where}: finger {f.name}: {why}"
-
-
-#: Reachable ranges: the scan's step (times the smallest radius for x and y;
-#: rad for phi) and its extent (times the largest radius; rad for phi).
-RANGE_STEP = {"length": 0.05, "angle": 0.02}
-RANGE_EXTENT = {"length": 2.0, "angle": np.pi}
-
-
-def _one_sample(hand, grasp, p_Bk, qs) -> tuple[str, str] | None:
-    """(kind, why) of the first finger failing at poses p_Bk with postures qs, or None."""
-    for j, f in enumerate(hand.fingers):
-        rep = _finger_report(f, grasp, j, p_Bk[None], np.atleast_2d(qs[j]))
-        why = rep.failure(0)
-        if why:
-            return rep.limit_kind(0), f"finger {f.name}: {why}"
-    return None
-
-
-def reachable_limits(hand: Hand, grasp: Grasp, zeta, zeta_nominal, component: str, initial_error=None):
-    """(lo, hi, why_lo, why_hi): how far zeta component `component` can move
-    alone (the others held at zeta_nominal) from the grasp's nominal before a
-    check of `check_workspace` fails, each way, and the limit met ('finger f1
-    joint j2', 'finger f4 pad end', 'finger f2 singular', 'objects', or None
-    when nothing fails within RANGE_EXTENT). A continuation along the line
-    (steps of RANGE_STEP) finds the first failing step; bisection between it
-    and the last good one narrows the bound to RANGE_RESOLUTION (the bound
-    returned is the last good value, so a move to it passes the check).
-    With an initial_error the motion starts there, as `check_workspace`'s."""
-    zeta = tuple(zeta)
-    c = zeta.index(component)
-    radii = [o.radius for o in grasp.objects]
-    kind = "angle" if component.endswith(".phi") else "length"
-    step = RANGE_STEP[kind] * (min(radii) if kind == "length" else 1.0)
-    extent = RANGE_EXTENT[kind] * (max(radii) if kind == "length" else 1.0)
-    tol = RANGE_RESOLUTION[kind]
-    z0 = np.asarray(zeta_nominal, float)
-    t, p_path = motion_samples(grasp, zeta, z0, [], 0.0, 20, initial_error)  # the start, settled to zeta_nominal
-    start = measure(hand, grasp, t, p_path)
-    starts = [_start(f, grasp, j, p_path[0], f.q_nominal) for j, f in enumerate(hand.fingers)]
-    p0, q_home = p_path[0], [q for q, _ in starts]
-    bad0 = start.first_failure()
-    if bad0 is not None:
-        why = bad0[1].limit_kind(bad0[0])
-        return 0.0, 0.0, why, why
-    p_nom, q_nom = p_path[-1], [f.q[-1] for f in start.fingers]
-
-    def advance(delta, p_prev, q_prev):
-        """(p_B, qs, failure kind or None) at delta, continued from (p_prev, q_prev)."""
-        z = z0.copy()
-        z[c] += delta
-        try:
-            p = rolled_poses(grasp, zeta, z, p_prev, p0)
-        except InputError:
-            return None, None, "objects"
-        qs = []
-        for j, f in enumerate(hand.fingers):
-            q = _step(f, grasp, j, starts[j][1], q_prev[j], p, q_home[j], p_prev)
-            if q is None:
-                return p, None, f"finger {f.name} out of reach"
-            qs.append(q)
-        bad = _one_sample(hand, grasp, p, qs)
-        return p, qs, bad[0] if bad else None
-
-    out = []
-    for sign in (-1.0, 1.0):
-        good, p, qs, why = 0.0, p_nom, q_nom, None
-        while abs(good) < extent - 1e-12:
-            trial = sign * min(abs(good) + step, extent)
-            p1, qs1, why = advance(trial, p, qs)
-            if why is None:
-                good, p, qs = trial, p1, qs1
-                continue
-            bad = trial
-            while abs(bad - good) > tol:
-                mid = 0.5 * (good + bad)
-                p1, qs1, w = advance(mid, p, qs)
-                if w is None:
-                    good, p, qs = mid, p1, qs1
-                else:
-                    bad, why = mid, w
-            break
-        out.append((good, why))
-    (lo, why_lo), (hi, why_hi) = out
-    return lo, hi, why_lo, why_hi
-
-
-def reachable_range(
-    hand: Hand, grasp: Grasp, zeta, zeta_nominal, component: str, initial_error=None
-) -> tuple[float, float]:
-    """(lo, hi): the offsets from zeta_nominal that zeta component `component`
-    can take alone before a workspace check fails (`reachable_limits`)."""
-    return reachable_limits(hand, grasp, zeta, zeta_nominal, component, initial_error)[:2]
-
-
-def range_line(component: str, lo: float, hi: float, why_lo, why_hi) -> str:
-    """'right.y: -0.0123 .. +0.0153 m (lower: finger f1 joint j2; upper: finger f4 pad end)'."""
-    unit, fmt = ("rad", "+.4f") if component.endswith(".phi") else ("m", "+.4f")
-
-    def limit(w):
-        return w or "none within the search"
-
-    return f"{component}: {lo:{fmt}} .. {hi:{fmt}} {unit} (lower: {limit(why_lo)}; upper: {limit(why_hi)})"

@@ -21,14 +21,8 @@ from rolldrake.analysis.report import Report
 from rolldrake.inputs.errors import InputError
 from rolldrake.simulation.plant.hand import Hand
 from rolldrake.simulation.plant.initial import initial_state, object_poses
-from rolldrake.simulation.plant.workspace import (
-    RANGE_RESOLUTION,
-    WorkspaceReport,
-    check_workspace,
-    range_line,
-    reachable_limits,
-    refusal,
-)
+from rolldrake.simulation.plant.reach import RANGE_RESOLUTION, range_line, reachable_limits
+from rolldrake.simulation.plant.workspace import WorkspaceReport, check_workspace, refusal
 from rolldrake.simulation.runs import output
 from rolldrake.simulation.runs.base import (
     RunResult,
@@ -77,19 +71,23 @@ class TrackingSystem:
 
 
 def make_tracking_diagram(
-    sc: Scenario, meshcat: Meshcat | None = None, force: bool = False, extra_ports=None, stop=None
+    sc: Scenario, meshcat: Meshcat | None = None, force: bool = False, extra_ports=None, stop=None, workspace=True
 ) -> TrackingSystem:
     """Plant with hand and discs, zeta estimator, eq. 25 controller, desired
     trajectory, contact monitor, loggers and (with a Meshcat) the visualizer.
     `extra_ports(builder, plant, scene_graph, hand, grasp)` may add systems and
     return {name: output port} to log as well (ts.loggers[name]); with a
-    `stop.StopRequest` a SIGINT or SIGTERM ends the run at its next log sample."""
+    `stop.StopRequest` a SIGINT or SIGTERM ends the run at its next log sample.
+    workspace=False skips the workspace check alone (a sweep's cells: the
+    simulation, not the check, says how each ends)."""
 
     def eq25(builder, plant, hand, grasp, estimator, desired_port, zeta):
         ctrl = add_rolling_controller(builder, plant, hand, grasp, estimator, desired_port, sc, zeta)
         return ctrl, {"tau": ctrl.tau_output, "internal_force": ctrl.internal_force_output}, {}
 
-    return build_zeta_run(sc, eq25, "rolldrake_tracking", meshcat, force, stop, extra_ports=extra_ports)
+    return build_zeta_run(
+        sc, eq25, "rolldrake_tracking", meshcat, force, stop, extra_ports=extra_ports, workspace=workspace
+    )
 
 
 def build_zeta_run(
@@ -102,13 +100,14 @@ def build_zeta_run(
     customize=None,
     extra_ports=None,
     system=TrackingSystem,
+    workspace: bool = True,
 ) -> TrackingSystem:
     """The diagram of a run that drives zeta along the scenario's moves
     (tracking, experiment): plant with hand and discs (`customize(plant)`
     before it is finalized), zeta estimator, desired trajectory, the run's
     controller, contact monitor, run checks, loggers, extra ports and (with a
-    Meshcat) the visualizer; unless force, the moves are first checked
-    against the hand's workspace (`require_workspace`). `add_controller(builder, plant, hand, grasp,
+    Meshcat) the visualizer; unless force (or not workspace), the moves are
+    first checked against the hand's workspace (`require_workspace`). `add_controller(builder, plant, hand, grasp,
     estimator, desired_port, zeta)` adds the controller and returns it, its
     ports to log ({"tau": ..., ...}) and `system`'s further fields."""
     grasp, report = load_run_grasp(sc, force)
@@ -117,7 +116,7 @@ def build_zeta_run(
     builder = DiagramBuilder()
     plant, scene_graph, hand = add_plant_with_hand_and_objects(builder, sc, grasp, customize=customize)
     zeta_nominal = report.motion.E_B @ np.concatenate([np.r_[o.position, 0.0] for o in grasp.objects])
-    if not force:
+    if workspace and not force:
         require_workspace(sc, hand, grasp, zeta, zeta_nominal)
     estimator = add_estimator(builder, plant, hand, grasp, zeta)
     desired = add_desired_trajectory(builder, zeta_nominal, zeta, sc.moves, sc.duration)
