@@ -324,13 +324,17 @@ class FingerWorkspace:
     pad: tuple[float, float] | None
     q_lower: np.ndarray
     q_upper: np.ndarray
+    # (k, alpha, measure): the finger is lost between samples k-1 and k, at alpha of the way (bisection),
+    # sigma_min(J_j) / rho_j at its last reachable pose
+    edge: tuple[int, float, float] | None = None
 
     def failure(self, k: int) -> str | None:
         """Why sample k cannot be made ('joint j2 reaches its upper limit
         (120 deg)', 'the contact point runs off the pad ...', 'near-singular
         ...', 'out of reach'), or None."""
         if np.isnan(self.q[k]).any():
-            return "out of reach (the pad cannot stay tangent to its object past a singular posture)"
+            last = f", sigma_min(J)/reach {self.edge[2]:.2g} at its last reachable pose" if self.edge else ""
+            return f"out of reach (the pad cannot stay tangent to its object past a singular posture{last})"
         for a in range(self.q.shape[1]):
             if self.q[k, a] > self.q_upper[a] + 1e-9:
                 return f"joint {self.joints[a]} reaches its upper limit ({np.degrees(self.q_upper[a]):.1f} deg)"
@@ -395,7 +399,27 @@ def measure(hand: Hand, grasp: Grasp, t, p_B, q0s=None) -> WorkspaceReport:
     for j, f in enumerate(hand.fingers):
         q = finger_path(f, grasp, j, p_B, f.q_nominal if q0s is None else q0s[j])
         rep.fingers.append(finger_report(f, grasp, j, p_B, q))
+        lost = np.flatnonzero(np.isnan(q).any(axis=1))
+        if lost.size and lost[0] > 0:
+            rep.fingers[-1].edge = _edge(f, grasp, j, p_B, q, int(lost[0]))
     return rep
+
+
+def _edge(f, grasp, j, p_B, q, k, halvings: int = 12):
+    """(k, alpha, measure): how far along the straight line from p_B[k-1] to
+    p_B[k] finger j can still follow (bisection), and its singularity
+    measure there (small: the path runs into a singular posture)."""
+    _, ref = start_posture(f, grasp, j, p_B[0], q[0])
+    lo, hi, q_lo = 0.0, 1.0, q[k - 1]
+    for _ in range(halvings):
+        mid = 0.5 * (lo + hi)
+        qm = step_posture(f, grasp, j, ref, q_lo, p_B[k - 1] + mid * (p_B[k] - p_B[k - 1]), q[0])
+        if qm is None:
+            hi = mid
+        else:
+            lo, q_lo = mid, qm
+    p = p_B[k - 1] + lo * (p_B[k] - p_B[k - 1])
+    return k, lo, float(singularity(f, grasp, j, p[None], q_lo[None])[0])
 
 
 def finger_report(f, grasp, j, p_B, q) -> FingerWorkspace:
@@ -437,5 +461,8 @@ def refusal(rep: WorkspaceReport, moves) -> str | None:
     if bad is None:
         return None
     k, f, why = bad
-    where = "initial_error (the run's start, settling to zeta_d(0))" if k < rep.settle else move_at(moves, rep.t[k])
+    t = rep.t[k]
+    if f.edge is not None and f.edge[0] == k:  # lost between two samples: when, as far as the bisection says
+        t = rep.t[k - 1] + f.edge[1] * (rep.t[k] - rep.t[k - 1])
+    where = "initial_error (the run's start, settling to zeta_d(0))" if k < rep.settle else move_at(moves, t)
     return f"{where}: finger {f.name}: {why}"
