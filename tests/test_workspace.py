@@ -245,3 +245,55 @@ def test_a_refused_scenario_is_one_scenario_error(fig6):
     sc.moves = [Move("left.phi", -0.3, 0.0, 1.0)]
     with pytest.raises(ScenarioError, match=r"^.*fig6\.yaml: moves\[0\] \(left\.phi by -0\.3 rad at t = .*; --force"):
         tracking.require_workspace(sc, hand, grasp, zeta, zn)
+
+
+@pytest.fixture(scope="module")
+def sec9():
+    sc = load_experiment()
+    grasp, report = load_run_grasp(sc)
+    _, _, hand = add_plant_with_hand_and_objects(DiagramBuilder(), sc, grasp)
+    zn = report.motion.E_B @ np.concatenate([np.r_[o.position, 0.0] for o in grasp.objects])
+    return sc, hand, grasp, report.motion.zeta, zn
+
+
+def test_a_redundant_finger_keeps_its_contact_and_is_nearest_its_start_posture(sec9):
+    """Section IX's three-joint f3 along the y_B2 rise: at every sample the
+    pad is tangent and rolled (residual at Newton's tolerance) and the
+    posture is the nearest to the starting one among the solutions (no
+    component of q_0 - q in the null space of the constraint Jacobian), as
+    the run's self-motion term pulls it."""
+    sc, hand, grasp, zeta, zn = sec9
+    t, p_B = ws.motion_samples(grasp, zeta, zn, sc.moves, sc.duration)
+    f, j = hand.fingers[2], 2
+    q = ws.finger_path(f, grasp, j, p_B, f.q_nominal)
+    _, ref = ws.start_posture(f, grasp, j, p_B[0], f.q_nominal)
+    i = grasp.finger_contacts[j].object
+    assert np.abs(q[-1] - q[0]).max() > 0.1  # rad: the finger does move
+    for k in range(len(t)):
+        target = (p_B[k, 3 * i : 3 * i + 2], grasp.objects[i].radius, p_B[k, 3 * i + 2], *ref)
+        assert np.abs(ws._residual(f, q[k], *target)).max() < 1e-9  # _newton's acceptance
+        J = ws._jacobian(f, q[k], *target)
+        N = np.eye(3) - J.T @ np.linalg.solve(J @ J.T, J)
+        assert np.linalg.norm(N @ (q[0] - q[k])) < 1e-6  # rad: the null-space steps stop below 1e-10 rad a step
+
+
+def test_experiment_refuses_a_move_the_hand_cannot_make_and_force_runs_it(tmp_path, capsys, monkeypatch):
+    text = (MODELS / "scenarios" / "sec9.yaml").read_text().replace("delta: 0.01,", "delta: 0.016,")
+    assert "delta: 0.016," in text
+    (tmp_path / "big.yaml").write_text(text)
+    code = main(["experiment", "--scenario", str(tmp_path / "big.yaml"), "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "big.yaml: moves[0] (right.y by +0.016 m at t = " in err[0], err
+    assert "finger f3: out of reach" in err[0] and err[0].endswith("--force simulates it anyway"), err
+
+    class Reached(InputError):
+        pass
+
+    def simulate(es, sc, *a, **k):
+        raise Reached("the simulation was reached")
+
+    import rolldrake.simulation.runs.experiment as experiment
+
+    monkeypatch.setattr(experiment, "simulate_experiment", simulate)
+    code = main(["experiment", "--scenario", str(tmp_path / "big.yaml"), "--force", "--out", str(tmp_path / "o")])
+    assert (code, capsys.readouterr().err.strip()) == (2, "error: the simulation was reached")

@@ -185,27 +185,48 @@ def _jacobian(finger, q, c, r, phi, s0, theta0, phi0):
     return J
 
 
-def _follow(finger, q, target, q_home, steps=60):
-    """Newton steps of least norm on the tangent and rolling residuals from q;
-    a redundant finger's null-space steps pull it towards q_home (as the run's
-    self-motion term does). None when it does not converge."""
-    res = _residual(finger, q, *target)
+def _newton(finger, q, target, steps=30):
+    """Newton steps of least norm on the tangent and rolling residuals from
+    q; None when they do not converge (no solution near q)."""
     for _ in range(steps):
+        res = _residual(finger, q, *target)
+        if np.abs(res).max() < PATH_TOL:
+            return q
         J = _jacobian(finger, q, *target)
         JJt = J @ J.T
         if np.linalg.cond(JJt) > 1e14:
             return None
-        Jp = J.T @ np.linalg.inv(JJt)
-        dq = -Jp @ res
-        if finger.s > 2:
-            dq = dq + (np.eye(finger.s) - Jp @ J) @ (q_home - q) * 0.5
+        dq = -J.T @ np.linalg.solve(JJt, res)
         if np.abs(dq).max() > 0.5:  # a big jump: another branch, or no solution near here
             dq *= 0.5 / np.abs(dq).max()
         q = q + dq
-        res = _residual(finger, q, *target)
-        if np.abs(res).max() < PATH_TOL and np.abs(dq).max() < 1e-9:
-            return q
-    return q if np.abs(res).max() < 1e-9 else None
+    return q if np.abs(_residual(finger, q, *target)).max() < 1e-9 else None
+
+
+def _follow(finger, q, target, q_home, steps=60):
+    """The posture at `target` from q (`_newton`). A redundant finger then
+    moves along its solutions towards q_home, as the run's self-motion term
+    pulls it: null-space steps, each projected back by `_newton`, kept when
+    they bring it nearer q_home and halved when not. None when it does not
+    converge."""
+    q = _newton(finger, q, target)
+    if q is None or finger.s <= 2:
+        return q
+    gain = 0.5
+    for _ in range(steps):
+        J = _jacobian(finger, q, *target)
+        N = np.eye(finger.s) - J.T @ np.linalg.solve(J @ J.T, J)
+        dq = gain * N @ (q_home - q)
+        if np.abs(dq).max() < 1e-10:
+            break
+        trial = _newton(finger, q + dq, target)
+        if trial is not None and np.linalg.norm(trial - q_home) < np.linalg.norm(q - q_home):
+            q, gain = trial, min(1.0, 2 * gain)
+        else:
+            gain *= 0.5
+            if gain < 1e-6:
+                break
+    return q
 
 
 def finger_path(finger: PlanarFinger, grasp: Grasp, j: int, p_B, q0) -> np.ndarray:
