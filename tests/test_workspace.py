@@ -185,7 +185,7 @@ def test_track_refuses_a_fig6_move_too_large_and_force_simulates_it(tmp_path, ca
     assert code == 2 and len(err) == 1, err
     assert re.fullmatch(
         r"error: .*fig6\.yaml: moves\[0\] \(right\.y by \+0\.02 m at t = 0\.6\d* s\): finger f3: out of reach "
-        r"\(the pad cannot stay tangent to its object past a singular posture, .*\); --force simulates it anyway",
+        r"\(the pad cannot stay tangent to its object and roll on it any further, .*\); --force simulates it anyway",
         err[0],
     ), err[0]
     code, err = _track(["--move", "right.y=-0.05", "--out", str(tmp_path)], capsys)

@@ -355,7 +355,7 @@ class FingerWorkspace:
         ...', 'out of reach'), or None."""
         if np.isnan(self.q[k]).any():
             last = f", sigma_min(J)/reach {self.edge[2]:.2g} at its last reachable pose" if self.edge else ""
-            return f"out of reach (the pad cannot stay tangent to its object past a singular posture{last})"
+            return f"out of reach (the pad cannot stay tangent to its object and roll on it any further{last})"
         for a in range(self.q.shape[1]):
             if self.q[k, a] > self.q_upper[a] + 1e-9:
                 return f"joint {self.joints[a]} reaches its upper limit ({np.degrees(self.q_upper[a]):.1f} deg)"
