@@ -39,6 +39,9 @@ from rolldrake.simulation.plant.initial import object_poses
 #: falls below it (for models/finger.sdf touching at the middle of its pad,
 #: 5.4 deg from the stretched posture; docs/decisions/workspace-check.md).
 SINGULAR_RATIO = 0.02
+#: How a refusal names the run's start, and the samples settling from it to zeta_d(0).
+START = "the start (zeta_d(0) + initial_error)"
+SETTLING = "initial_error (the run's start, settling to zeta_d(0))"
 #: Residual below which a continuation step has converged (m and rad).
 PATH_TOL = 1e-11
 
@@ -77,7 +80,8 @@ def motion_samples(grasp: Grasp, zeta, zeta_nominal, moves, duration: float, per
                 object_poses(grasp, zeta, target) if k == 0 else rolled_poses(grasp, zeta, target, p_B[k - 1], p_B[0])
             )
         except InputError as e:
-            raise InputError(f"{move_at(moves, tk)}: {e}") from None
+            settling = k < t.size - _move_times(moves, duration, per_move).size
+            raise InputError(f"{START if k == 0 or settling else move_at(moves, tk)}: {e}") from None
     return t, p_B
 
 
@@ -485,5 +489,5 @@ def refusal(rep: WorkspaceReport, moves) -> str | None:
     t = rep.t[k]
     if f.edge is not None and f.edge[0] == k:  # lost between two samples: when, as far as the bisection says
         t = rep.t[k - 1] + f.edge[1] * (rep.t[k] - rep.t[k - 1])
-    where = "initial_error (the run's start, settling to zeta_d(0))" if k < rep.settle else move_at(moves, t)
+    where = START if k == 0 else SETTLING if k < rep.settle else move_at(moves, t)
     return f"{where}: finger {f.name}: {why}"

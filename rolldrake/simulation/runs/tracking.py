@@ -22,7 +22,7 @@ from rolldrake.inputs.errors import InputError
 from rolldrake.simulation.plant.hand import Hand
 from rolldrake.simulation.plant.initial import initial_state, object_poses
 from rolldrake.simulation.plant.reach import RANGE_RESOLUTION, range_line, reachable_limits
-from rolldrake.simulation.plant.workspace import WorkspaceReport, check_workspace, refusal
+from rolldrake.simulation.plant.workspace import START, WorkspaceReport, check_workspace, refusal
 from rolldrake.simulation.runs import output
 from rolldrake.simulation.runs.base import (
     RunResult,
@@ -150,8 +150,10 @@ def require_workspace(sc: Scenario, hand: Hand, grasp: Grasp, zeta, zeta_nominal
         err = [sc.initial_error.get(z, 0.0) for z in zeta]
         rep = check_workspace(hand, grasp, zeta, zeta_nominal, sc.moves, sc.duration, err)
         why = refusal(rep, sc.moves)
-    except InputError as e:
+    except InputError as e:  # the objects cannot be placed
         why = str(e)
+    if why and why.startswith(START) and "near-singular" not in why:  # no run starts there, forced or not
+        raise ScenarioError(f"{sc.source}: {why}")
     if why:
         raise ScenarioError(f"{sc.source}: {why}; --force simulates it anyway")
     return rep
