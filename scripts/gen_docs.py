@@ -232,31 +232,34 @@ def _num(x) -> str:
 
 
 def validation_markdown(doc: dict) -> tuple[str, str]:
-    """The full table and the per-topic summary of a validation.json."""
+    """The full table and the per-topic summary of a validation.json (rows of
+    kind "measured" have no verdict: listed, never counted)."""
     rows = doc["rows"] if isinstance(doc, dict) else doc
+
+    def tally(rs):
+        v = [r for r in rs if r.get("kind", "verdict") == "verdict"]
+        p = sum(bool(r["passed"]) for r in v)
+        return len(rs), p, len(v) - p, len(rs) - len(v)
+
     topics = dict.fromkeys(r["topic"] for r in rows)
-    passed = sum(r["passed"] for r in rows)
-    found = sum((not r["passed"]) and bool(r.get("finding")) for r in rows)
-    summary = [HEADER, "| topic | rows | pass | fail as findings | fail |", "| --- | --- | --- | --- | --- |"]
+    summary = [HEADER, "| topic | rows | pass | fail | measured (no verdict) |", "| --- | --- | --- | --- | --- |"]
     for t in topics:
-        mine = [r for r in rows if r["topic"] == t]
-        f = sum((not r["passed"]) and bool(r.get("finding")) for r in mine)
-        p = sum(r["passed"] for r in mine)
-        summary.append(f"| {t} | {len(mine)} | {p} | {f} | {len(mine) - p - f} |")
-    summary.append(f"| **all** | {len(rows)} | {passed} | {found} | {len(rows) - passed - found} |")
-    full = [HEADER, f"{passed} of {len(rows)} rows pass; {found} fail as explained findings.\n"]
+        summary.append("| {} | {} | {} | {} | {} |".format(t, *tally([r for r in rows if r["topic"] == t])))
+    n, passed, failed, measured = tally(rows)
+    summary.append(f"| **all** | {n} | {passed} | {failed} | {measured} |")
+    full = [
+        HEADER,
+        f"{passed} of {n - measured} rows with a verdict pass, {failed} fail; "
+        f"{measured} rows are measured differences with no verdict.\n",
+    ]
     full.append("| topic | comparison | contact | predicted | measured | largest error | tolerance | unit | passed |")
     full.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in rows:
-        ok = "yes" if r["passed"] else ("no (finding)" if r.get("finding") else "**no**")
+        ok = "measured" if r.get("kind", "verdict") == "measured" else ("yes" if r["passed"] else "**no**")
         full.append(
             f"| {r['topic']} | {_cell(r['name'])} | {_cell(r['contact_model'])} | {_num(r['predicted'])} | "
             f"{_num(r['measured'])} | {_num(r['error'])} | {_num(r['tolerance'])} | {_cell(r.get('unit', ''))} | {ok} |"
         )
-    findings = [r for r in rows if not r["passed"] and r.get("finding")]
-    if findings:
-        full.append("\nFindings:\n")
-        full += [f"- {r['topic']}: {_cell(r['name'])} ({r['contact_model']}): {_cell(r['finding'])}" for r in findings]
     return "\n".join(full) + "\n", "\n".join(summary) + "\n"
 
 

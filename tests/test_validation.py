@@ -1,6 +1,7 @@
 """`rolldrake validate --quick`: every topic has rows with numbers, every row
-passes, the outputs are written; the rigid-model predictions it checks
-against are hand-derived where they can be."""
+with a verdict passes, the outputs are written; a failing verdict exits 1, a
+measured row never counts, nothing is attached to a row because it failed;
+the rigid-model predictions it checks against are hand-derived where they can be."""
 
 import json
 import subprocess
@@ -29,15 +30,18 @@ def test_quick_validation_passes_every_row(quick):
     assert proc.returncode == 0, proc.stdout + proc.stderr
     doc = json.loads((out / "validation.json").read_text())
     rows = doc["rows"]
-    assert doc["failed"] == 0 and doc["passed"] + doc["findings"] == len(rows)
+    assert doc["failed"] == 0 and doc["passed"] == doc["verdicts"] == len(rows) - doc["measured"]
     for topic in TOPICS:
-        assert any(r["topic"] == topic for r in rows), topic
+        assert any(r["topic"] == topic and r["kind"] == "verdict" for r in rows), topic
     for r in rows:
-        assert {"topic", "name", "predicted", "measured", "tolerance", "passed"} <= r.keys()
-        assert all(isinstance(r[k], (int, float)) and np.isfinite(r[k]) for k in ("predicted", "measured", "tolerance"))
-        assert r["passed"] is True or (
-            r["finding"] and r["contact_model"] == "hydroelastic"
-        )  # the only finding (docs/decisions/validation-tolerances.md)
+        assert {"topic", "name", "predicted", "measured", "tolerance", "passed", "kind"} <= r.keys()
+        assert "finding" not in r
+        assert all(isinstance(r[k], (int, float)) and np.isfinite(r[k]) for k in ("predicted", "measured"))
+        if r["kind"] == "verdict":
+            assert r["passed"] is True and np.isfinite(r["tolerance"])
+        else:  # measured: no verdict, no tolerance; only compliant contact of a rolling grasp is measured
+            assert r["kind"] == "measured" and r["passed"] is None and r["tolerance"] is None
+            assert r["contact_model"] == "hydroelastic", r["name"]
     kinds = {
         r["contact_model"].split(",")[0]
         for r in rows
@@ -150,3 +154,68 @@ def test_validate_refuses_a_file_as_out(tmp_path):
     )
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "--out" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def _rows(passing: bool):
+    from rolldrake.simulation.validation.rows import measured_row, value_row
+
+    return [
+        value_row("motion", "a", 1.0, 1.0 if passing else 2.0, tolerance=0.1, unit="m", contact_model="point"),
+        measured_row("condition_1", "b", -6.54, -3.47, unit="m/s^2", contact_model="hydroelastic"),
+    ]
+
+
+@pytest.mark.parametrize("passing", [True, False])
+def test_validate_exits_1_when_a_verdict_fails(monkeypatch, tmp_path, capsys, passing):
+    """Through the CLI entry: the suite replaced by two rows, one with a
+    verdict and one measured far from its rigid value; only the verdict decides."""
+    from rolldrake.cli import main
+    from rolldrake.simulation.validation import suite
+
+    monkeypatch.setattr(suite, "run_validation", lambda out, quick, progress=None: _rows(passing))
+    assert main(["validate", "--out", str(tmp_path)]) == (0 if passing else 1)
+    captured = capsys.readouterr()
+    assert ("FAILED: motion: a" in captured.err) is not passing
+    assert "condition_1" not in captured.err  # the measured row is never reported as failing
+
+
+def test_a_tiny_tolerance_fails_a_real_row():
+    """A verdict can fail: the hand-derived Fig. 3(b) acceleration against a
+    value 1 % away, with a tolerance of 0.1 %, and the counts say so."""
+    from rolldrake.simulation.validation.report import counts
+    from rolldrake.simulation.validation.rows import value_row
+
+    g = 9.81
+    w = value_row("condition_1", "y", -2 / 3 * g, -0.66 * g, tolerance=1e-3 * g, unit="m/s^2", contact_model="point")
+    assert w.failed and counts([w]) == {"verdicts": 1, "passed": 0, "failed": 1, "measured": 0}
+
+
+def test_measured_rows_never_count():
+    from rolldrake.simulation.validation.report import counts, validation_markdown
+
+    good, bad = _rows(True), _rows(False)
+    assert counts(good) == {"verdicts": 1, "passed": 1, "failed": 0, "measured": 1}
+    assert counts(bad) == {"verdicts": 1, "passed": 0, "failed": 1, "measured": 1}
+    m = good[1]
+    assert m.passed is None and not m.failed and not np.isfinite(m.tolerance) and m.error == pytest.approx(3.07)
+    md = validation_markdown(good)
+    assert "1 of 1 rows with a verdict pass, 0 fail; 1 rows are measured" in md and "| measured |" in md
+
+
+def test_no_text_is_attached_to_a_failing_row():
+    """A failing row differs from a passing one only in its numbers and
+    verdict: no field carries an explanation chosen because it failed, and
+    the suite's code builds no row by replacing one after its verdict."""
+    import dataclasses
+    import inspect
+    import pkgutil
+
+    from rolldrake.simulation import validation
+    from rolldrake.simulation.validation import rows as rows_mod
+
+    good, bad = (dataclasses.asdict(r) for r in (_rows(True)[0], _rows(False)[0]))
+    assert {k for k in good if good[k] != bad[k]} == {"measured", "passed", "error"}
+    assert "finding" not in {f.name for f in dataclasses.fields(rows_mod.Row)}
+    for info in pkgutil.iter_modules(validation.__path__):
+        src = inspect.getsource(__import__(f"rolldrake.simulation.validation.{info.name}", fromlist=["x"]))
+        assert "replace(row" not in src and "finding" not in src, info.name

@@ -1,5 +1,5 @@
 """What `rolldrake validate` writes about its rows: validation.md (one table
-line per row, then the notes and findings: `validation_markdown`) and the
+line per row, then the notes: `validation_markdown`) and the
 document of validation.json (`validation_document`)."""
 
 from __future__ import annotations
@@ -20,22 +20,29 @@ def _fmt(x) -> str:
 
 
 def counts(rows: list[Row]) -> dict:
-    """How many rows pass, fail as explained findings, and fail."""
+    """How many rows with a verdict there are, pass and fail, and how many are measured (no verdict)."""
+    verdicts = [w for w in rows if w.kind == "verdict"]
     return {
-        "passed": sum(w.passed for w in rows),
-        "findings": sum((not w.passed) and bool(w.finding) for w in rows),
-        "failed": sum((not w.passed) and not w.finding for w in rows),
+        "verdicts": len(verdicts),
+        "passed": sum(bool(w.passed) for w in verdicts),
+        "failed": sum(w.failed for w in rows),
+        "measured": len(rows) - len(verdicts),
     }
 
 
+def verdict_text(w: Row) -> str:
+    """The passed column: yes, **no**, or "measured" (no verdict)."""
+    return "measured" if w.kind == "measured" else ("yes" if w.passed else "**no**")
+
+
 def validation_markdown(rows: list[Row]) -> str:
-    """validation.md: the table of rows, the notes and the findings."""
+    """validation.md: the table of rows and the notes."""
     lines = [
         "| topic | name | contact | predicted | measured | largest error | tolerance | unit | passed |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for w in rows:
-        verdict = "yes" if w.passed else ("no (finding)" if w.finding else "**no**")
+        verdict = verdict_text(w)
         lines.append(
             f"| {w.topic} | {w.name} | {w.contact_model} | {_fmt(w.predicted)} | {_fmt(w.measured)} | "
             f"{_fmt(w.error)} | {_fmt(w.tolerance)} | {w.unit} | {verdict} |"
@@ -47,11 +54,11 @@ def validation_markdown(rows: list[Row]) -> str:
         for w in rows
         if w.note
     ]
-    notes += [f"- finding ({w.contact_model}): {w.finding}" for w in rows if w.finding and not w.passed]
     n = counts(rows)
     head = (
         "# Validation: theory against simulation\n\n"
-        f"{n['passed']} of {len(rows)} rows pass; {n['findings']} fail as explained findings.\n\n"
+        f"{n['passed']} of {n['verdicts']} rows with a verdict pass, {n['failed']} fail; "
+        f"{n['measured']} rows are measured differences with no verdict.\n\n"
     )
     return head + "\n".join(lines) + ("\n\nNotes:\n\n" + "\n".join(dict.fromkeys(notes)) if notes else "") + "\n"
 

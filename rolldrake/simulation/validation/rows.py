@@ -1,7 +1,14 @@
 """The row model of the validation report: one `Row` per comparison of a
 prediction with a measurement, and the builders the topics use to make one
 from two signals (`series_row`, `bounded_row`), from a single value
-(`value_row`) or from a yes/no outcome (`outcome_row`)."""
+(`value_row`) or from a yes/no outcome (`outcome_row`), and `measured_row`
+for a difference that is reported with no verdict.
+
+A row's kind is fixed before its run: "verdict" (a prediction with a
+tolerance: it passes or fails, and a failing one makes `rolldrake validate`
+exit 1) or "measured" (a quantity the theory does not model, reported next to
+the rigid model's value; no tolerance, never counted). Nothing is attached to
+a row because it failed."""
 
 from __future__ import annotations
 
@@ -21,13 +28,17 @@ class Row:
     predicted: float
     measured: float
     tolerance: float
-    passed: bool
+    passed: bool | None  # None for a "measured" row: it has no verdict
     error: float | None = None
     unit: str = ""
     contact_model: str = ""
     note: str = ""
-    # a failure explained as a finding about the theory or the simulator (docs/decisions/validation-tolerances.md)
-    finding: str = ""
+    kind: str = "verdict"  # or "measured" (docs/decisions/validation-tolerances.md)
+
+    @property
+    def failed(self) -> bool:
+        """A row with a verdict that did not pass (a measured row never fails)."""
+        return self.kind == "verdict" and not self.passed
 
 
 def series_row(topic, name, predicted, measured, *, tolerance, unit, contact_model, note="") -> Row:
@@ -97,4 +108,26 @@ def outcome_row(topic, name, predicted: bool, measured: bool, *, contact_model, 
         passed=bool(bool(predicted) == bool(measured)),
         contact_model=contact_model,
         note=note,
+    )
+
+
+def measured_row(topic, name, predicted, measured, *, unit, contact_model, note="") -> Row:
+    """A measured difference from the rigid model's value, with no verdict
+    (`passed` None, no tolerance): the theory does not model what makes it;
+    shown in the report, outside its counts. For a series, the values at the
+    sample where the measured one is largest and the largest difference."""
+    predicted, measured = np.atleast_1d(np.asarray(predicted, float)), np.atleast_1d(np.asarray(measured, float))
+    k = int(np.argmax(np.abs(measured)))
+    return Row(
+        topic=topic,
+        name=name,
+        predicted=float(predicted[k]),
+        measured=float(measured[k]),
+        tolerance=float("nan"),
+        passed=None,
+        error=float(np.max(np.abs(predicted - measured))),
+        unit=unit,
+        contact_model=contact_model,
+        note=note,
+        kind="measured",
     )
