@@ -25,12 +25,24 @@ def quick(tmp_path_factory):
     return proc, out
 
 
-def test_quick_validation_passes_every_row(quick):
+#: the verdicts known to fail (docs/decisions/validation-tolerances.md, "Condition 3 threshold"): Table I (c)
+#: has no threshold in the rigid LP (the squeeze raises every normal force) but slips in Drake above about 1.4 g
+KNOWN_FAILURES = {
+    "fig3c (Condition 3 holds): left.y down 2.5 cm, peak 1.5 g; followed (1) or not (0)",
+    "fig3c: threshold peak of the downward move, LP none vs Drake 1.4 g",
+}
+
+
+def test_quick_validation_passes_every_row_but_the_known_failures(quick):
     proc, out = quick
-    assert proc.returncode == 0, proc.stdout + proc.stderr
     doc = json.loads((out / "validation.json").read_text())
     rows = doc["rows"]
-    assert doc["failed"] == 0 and doc["passed"] == doc["verdicts"] == len(rows) - doc["measured"]
+    failed = {r["name"] for r in rows if r["kind"] == "verdict" and not r["passed"]}
+    assert failed == KNOWN_FAILURES, proc.stdout + proc.stderr
+    assert proc.returncode == 1 and proc.stderr.count("FAILED: ") == len(KNOWN_FAILURES)  # a failing verdict: exit 1
+    assert (
+        doc["failed"] == len(failed) and doc["passed"] + doc["failed"] == doc["verdicts"] == len(rows) - doc["measured"]
+    )
     for topic in TOPICS:
         assert any(r["topic"] == topic and r["kind"] == "verdict" for r in rows), topic
     for r in rows:
@@ -38,7 +50,7 @@ def test_quick_validation_passes_every_row(quick):
         assert "finding" not in r
         assert all(isinstance(r[k], (int, float)) and np.isfinite(r[k]) for k in ("predicted", "measured"))
         if r["kind"] == "verdict":
-            assert r["passed"] is True and np.isfinite(r["tolerance"])
+            assert (r["passed"] is True or r["name"] in KNOWN_FAILURES) and np.isfinite(r["tolerance"])
         else:  # measured: no verdict, no tolerance; only compliant contact of a rolling grasp is measured
             assert r["kind"] == "measured" and r["passed"] is None and r["tolerance"] is None
             assert r["contact_model"] == "hydroelastic", r["name"]
@@ -76,9 +88,14 @@ def test_quick_validation_rows_carry_the_physics(quick):
     assert moves == {"fig3b": (1.0, 1.0), "fig3c": (0.0, 0.0)}
     c3 = {r["name"]: r["measured"] for r in rows if r["topic"] == "condition_3" and "followed" in r["name"]}
     flags = [k for k, v in c3.items() if v == 0.0]  # exact: outcome flags, float(bool) 0.0 or 1.0
-    assert len(c3) == 4 and flags == [
-        "fig3a (Condition 3 fails): left.y down 1.7 cm, peak 1 g; followed (1) or not (0)"
+    assert len(c3) == 6 and flags == [
+        "fig3a (Condition 3 fails): left.y down 1.7 cm, peak 1 g; followed (1) or not (0)",
+        "fig3a (Condition 3 fails): left.y down 2.5 cm, peak 1.5 g; followed (1) or not (0)",
+        "fig3c (Condition 3 holds): left.y down 2.5 cm, peak 1.5 g; followed (1) or not (0)",
     ]
+    (th,) = [r for r in rows if r["name"].startswith("fig3a: threshold")]
+    # located, not bracketed: the bisection's bracket is at most C3_RES = 0.025 g wide
+    assert th["passed"] and th["tolerance"] <= 0.025 / 2 + 0.05 + 1e-9 and 0.3 < th["measured"] < 1.0
     ideal = [r for r in rows if r["name"].startswith("ideal model, k_d = 0")]
     assert len(ideal) == 4 and all(r["passed"] and r["error"] < 0.03 * abs(r["predicted"]) + 1e-9 for r in ideal)
     (kd0,) = [r for r in rows if r["name"].startswith("Drake point contact, k_d = 0")]
@@ -112,6 +129,40 @@ def test_rigid_force_prediction_for_fig3a():
     assert rest > down[0] > down[1] > 0 and down[2] == -np.inf
     # without gravity nothing holds (a) (Condition 3 fails for every direction)
     assert min_normal_force_needed(g, np.array([0.0, 1.0, 0.0, 0.0]), [0.0, 0.0, 0.0]) == -np.inf
+
+
+def test_lp_threshold_of_fig3a_is_where_the_cone_runs_out():
+    """Invariant of the bisection: just below the LP's threshold a pushing
+    force exists (about 3.1 N smallest), just above none; (c) has none."""
+    from rolldrake.analysis.rigid import min_normal_force_needed
+    from rolldrake.simulation.validation.conditions import lp_threshold
+
+    g = load_grasp(MODELS / "grasps" / "fig3a.yaml")
+    zeta = ["left.x", "left.y", "left.phi", "right.y"]  # default_zeta of both grasps (eq. 27's for (c))
+    th = lp_threshold(g, zeta, [0.0, -9.81, 0.0])
+    assert 0.6 < th < 1.0
+    for a, feasible in ((th - 1e-3, True), (th + 1e-3, False)):  # 1e-3 g: ten times the bisection's 1e-4 g
+        need = min_normal_force_needed(g, np.array([0.0, -a * 9.81, 0.0, 0.0]), [0.0, -9.81, 0.0])
+        assert (need > 0) is feasible
+    assert lp_threshold(load_grasp(MODELS / "grasps" / "fig3c.yaml"), zeta, [0.0, -9.81, 0.0]) == np.inf
+
+
+def test_drake_bisection_locates_a_step(monkeypatch):
+    """drake_threshold on a fake run whose move fails above 0.7123 g: the
+    bracket holds the step, is at most C3_RES wide, with at most C3_PROBES runs."""
+    from types import SimpleNamespace
+
+    from rolldrake.simulation.validation import conditions
+
+    calls = []
+
+    def fake(name, model, peak_g, duration):
+        calls.append(peak_g)
+        return SimpleNamespace(failure=None if peak_g <= 0.7123 else "slip"), 0.0, None
+
+    monkeypatch.setattr(conditions, "_c3_run", fake)
+    lo, hi, seen = conditions.drake_threshold("fig3a", "point", 0.25, {0.3: True, 1.0: False, 1.5: False})
+    assert lo <= 0.7123 < hi and hi - lo <= conditions.C3_RES and len(calls) <= conditions.C3_PROBES
 
 
 def test_series_rows_fail_when_the_signals_differ():

@@ -78,8 +78,83 @@ def condition_1_rows(duration: float, models=("point",)) -> tuple[list[Row], dic
 
 #: the commanded moves: left.y falls over [C3_START, C3_START + C3_T] along a
 #: minimum-jerk profile (peak acceleration 5.77 delta / T^2) peaking at these
-#: fractions of g downwards: (a) can follow the first, not the second
-C3_START, C3_T, C3_PEAKS = 0.1, 0.1, (0.3, 1.0)
+#: fractions of g downwards: (a) can follow the first, not the others
+C3_START, C3_T, C3_PEAKS = 0.1, 0.1, (0.3, 1.0, 1.5)
+#: the threshold search: Drake's bisection stops when its bracket is at most
+#: C3_RES wide [g] (or after C3_PROBES runs); the rigid model's by LP to 1e-4 g
+C3_RES, C3_PROBES = 0.025, 6
+#: the threshold's tolerance [g]: half the bisection's last bracket (<= C3_RES / 2)
+#: plus C3_LAG for what the rigid LP leaves out: the realized peak acceleration
+#: lags the commanded one (eq. 25 sampled at 4 ms, compliant contacts; measured
+#: in the followed probes, docs/decisions/validation-tolerances.md)
+C3_LAG = 0.05
+
+
+def _c3_run(name: str, model: str, peak_g: float, duration: float):
+    """Grasp `name` commanded left.y down along the minimum-jerk move peaking
+    at peak_g g; the run and left.y's commanded accelerations over the move."""
+    from rolldrake.simulation.runs.builders import minimum_jerk_moves
+
+    delta = -peak_g * 9.81 * C3_T**2 / 5.7735
+    sc = Scenario(
+        grasp=f"package://rolldrake/grasps/{name}.yaml", moves=[Move("left.y", delta, C3_START, C3_START + C3_T)]
+    )
+    sc.plant.contact_model = model
+    sc.duration, sc.log_period = duration, 0.004
+    sc.control_period = sc.internal_force.period = 0.004  # eq. 25 at 250 Hz, the squeeze at every control step
+    r = run(sc, force=True)
+    traj = minimum_jerk_moves(np.zeros(len(r.ts.zeta)), r.ts.zeta, sc.moves, sc.duration)
+    acc = np.array([traj.EvalDerivative(t, 2)[:, 0] for t in np.linspace(C3_START, C3_START + C3_T, 101)])
+    return r, delta, acc
+
+
+def _need(grasp, zeta, peak_g: float, gravity) -> float:
+    """The rigid model's best smallest normal force at the move's two peak
+    accelerations (down at the start, up at the end: +-peak_g g on left.y)."""
+    a = np.zeros(len(zeta))
+    out = np.inf
+    for sign in (-1.0, 1.0):
+        a[zeta.index("left.y")] = sign * peak_g * 9.81
+        out = min(out, min_normal_force_needed(grasp, a, gravity))
+    return out
+
+
+def lp_threshold(grasp, zeta, gravity, top: float = 3.0) -> float:
+    """The smallest peak [g] of the move at which the rigid LP has no contact
+    force inside the cones that pushes (bisection to 1e-4 g); inf when every
+    peak up to `top` g has one (an internal force raises every normal force)."""
+    if _need(grasp, zeta, top, gravity) > 0:
+        return np.inf
+    lo, hi = 0.0, top
+    while hi - lo > 1e-4:
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if _need(grasp, zeta, mid, gravity) > 0 else (lo, mid)
+    return (lo + hi) / 2
+
+
+def drake_threshold(name: str, model: str, duration: float, followed: dict) -> tuple[float, float, dict]:
+    """Bisect in Drake the peak [g] at which the move is first not followed
+    (contact lost, slip, ...), from `followed` (peak -> followed, the rows'
+    runs): between the highest followed peak and the lowest one not followed,
+    up to C3_PROBES short runs, until the bracket is at most C3_RES wide.
+    Returns (lo, hi, every probe's peak -> followed); hi inf when every peak
+    was followed."""
+    seen = dict(followed)
+    for _ in range(C3_PROBES):
+        lo = max((p for p, ok in seen.items() if ok), default=0.0)
+        hi = min((p for p, ok in seen.items() if not ok and p > lo), default=np.inf)
+        if not np.isfinite(hi) or hi - lo <= C3_RES:
+            break
+        mid = round((lo + hi) / 2, 6)
+        r, _, _ = _c3_run(name, model, mid, duration)
+        seen[mid] = r.failure is None
+    lo = max((p for p, ok in seen.items() if ok), default=0.0)
+    hi = min((p for p, ok in seen.items() if not ok and p > lo), default=np.inf)
+    return lo, hi, seen
+
+
+def _text(x: float) -> str:
+    return f"{x:.3g} g" if np.isfinite(x) else "none"
 
 
 def condition_3_rows(duration: float, models=("point",)) -> tuple[list[Row], dict]:
@@ -89,58 +164,78 @@ def condition_3_rows(duration: float, models=("point",)) -> tuple[list[Row], dic
     whether some contact force inside the cones produces the move's peak
     accelerations (the smallest normal force it can keep; -inf: a contact
     would have to pull); the run shows whether it ends without a failure
-    (contact lost, slip, ...)."""
-    from rolldrake.simulation.runs.builders import minimum_jerk_moves
-
+    (contact lost, slip, ...). Then the threshold: the LP's smallest peak with
+    no pushing force (`lp_threshold`) against Drake's, bisected (`drake_threshold`)."""
     rows, curves = [], {}
-    for name, model, peak_g in ((n, m, p) for m in models for n in ("fig3a", "fig3c") for p in C3_PEAKS):
-        delta = -peak_g * 9.81 * C3_T**2 / 5.7735
-        sc = Scenario(
-            grasp=f"package://rolldrake/grasps/{name}.yaml", moves=[Move("left.y", delta, C3_START, C3_START + C3_T)]
-        )
-        sc.plant.contact_model = model
-        sc.duration, sc.log_period = duration, 0.004
-        sc.control_period = sc.internal_force.period = 0.004  # eq. 25 at 250 Hz, the squeeze at every control step
-        r = run(sc, force=True)
-        zeta = r.ts.zeta
-        iy = zeta.index("left.y")
-        traj = minimum_jerk_moves(np.zeros(len(zeta)), zeta, sc.moves, sc.duration)
-        acc = np.array([traj.EvalDerivative(t, 2)[:, 0] for t in np.linspace(C3_START, C3_START + C3_T, 101)])
-        need = min(
-            min_normal_force_needed(r.ts.grasp, acc[k], r.sc.gravity)
-            for k in (int(np.argmin(acc[:, iy])), int(np.argmax(acc[:, iy])))
-        )
-        window = (r.log["t"] >= C3_START) & (r.log["t"] <= C3_START + C3_T + 0.05)
-        fmin = float(np.min(r.log["f_normal"][window])) if window.any() else 0.0
-        kept = r.failure is None
-        verdict = "holds" if r.ts.report.condition_3 else "fails"
-        rows.append(
-            outcome_row(
-                "condition_3",
-                f"{name} (Condition 3 {verdict}): left.y down {-delta * 100:.2g} cm, peak {peak_g:g} g; "
-                "followed (1) or not (0)",
-                predicted=need > 0,
-                measured=kept,
-                contact_model=r.sc.plant.contact_model,
-                note=f"rigid model's best smallest normal force {need_text(need)} at the peak accelerations; "
-                f"simulated smallest normal force {fmin:.3g} N; {r.failure or 'no failure'}",
+    for name, model in ((n, m) for m in models for n in ("fig3a", "fig3c")):
+        followed, last = {}, None
+        for peak_g in C3_PEAKS:
+            r, delta, acc = _c3_run(name, model, peak_g, duration)
+            zeta, last = r.ts.zeta, r
+            iy = zeta.index("left.y")
+            need = min(
+                min_normal_force_needed(r.ts.grasp, acc[k], r.sc.gravity)
+                for k in (int(np.argmin(acc[:, iy])), int(np.argmax(acc[:, iy])))
             )
-        )
-        if r.ts.report.I_I == 0 and need > 0 and kept:  # no internal force: the rigid model's forces are unique
+            window = (r.log["t"] >= C3_START) & (r.log["t"] <= C3_START + C3_T + 0.05)
+            fmin = float(np.min(r.log["f_normal"][window])) if window.any() else 0.0
+            kept = followed[peak_g] = r.failure is None
+            verdict = "holds" if r.ts.report.condition_3 else "fails"
             rows.append(
-                value_row(
+                outcome_row(
                     "condition_3",
-                    f"{name}: smallest normal force during that move (unique: I_I = 0)",
-                    need,
-                    fmin,
-                    tolerance=FORCE_ABS_TOL + FORCE_REL_TOL * need,
-                    unit="N",
+                    f"{name} (Condition 3 {verdict}): left.y down {-delta * 100:.2g} cm, peak {peak_g:g} g; "
+                    "followed (1) or not (0)",
+                    predicted=need > 0,
+                    measured=kept,
                     contact_model=r.sc.plant.contact_model,
+                    note=f"rigid model's best smallest normal force {need_text(need)} at the peak accelerations; "
+                    f"simulated smallest normal force {fmin:.3g} N; {r.failure or 'no failure'}",
                 )
             )
-        curves[f"{name}, {peak_g:g} g" + ("" if model == "point" else f", {model}")] = (
-            r.log["t"],
-            r.log["zeta"][:, iy],
-            r.log["zeta_d"][:, iy],
-        )
+            if r.ts.report.I_I == 0 and need > 0 and kept:  # no internal force: the rigid model's forces are unique
+                rows.append(
+                    value_row(
+                        "condition_3",
+                        f"{name}: smallest normal force during that move (unique: I_I = 0)",
+                        need,
+                        fmin,
+                        tolerance=FORCE_ABS_TOL + FORCE_REL_TOL * need,
+                        unit="N",
+                        contact_model=r.sc.plant.contact_model,
+                    )
+                )
+            curves[f"{name}, {peak_g:g} g" + ("" if model == "point" else f", {model}")] = (
+                r.log["t"],
+                r.log["zeta"][:, iy],
+                r.log["zeta_d"][:, iy],
+            )
+        rows.append(_threshold_row(name, model, duration, last, followed))
     return rows, curves
+
+
+def _threshold_row(name: str, model: str, duration: float, r, followed: dict) -> Row:
+    """The threshold peak: the rigid LP's against Drake's bisection, within
+    half the last bracket plus C3_LAG; a threshold on one side only fails."""
+    lp = lp_threshold(r.ts.grasp, r.ts.zeta, r.sc.gravity)
+    lo, hi, seen = drake_threshold(name, model, duration, followed)
+    drake = (lo + hi) / 2 if np.isfinite(hi) else np.inf
+    tol = (hi - lo) / 2 + C3_LAG if np.isfinite(hi) else C3_LAG
+    probes = ", ".join(f"{p:.4g} g {'followed' if ok else 'not'}" for p, ok in sorted(seen.items()))
+    if np.isfinite(lp) and np.isfinite(drake):
+        err, passed = abs(drake - lp), abs(drake - lp) <= tol
+    else:  # both unbounded (up to the highest peak run) passes, one of them fails
+        err, passed = (0.0, True) if np.isfinite(lp) == np.isfinite(drake) else (np.inf, False)
+    return Row(
+        topic="condition_3",
+        name=f"{name}: threshold peak of the downward move, LP {_text(lp)} vs Drake {_text(drake)}",
+        predicted=float(lp) if np.isfinite(lp) else float(max(seen)),
+        measured=float(drake) if np.isfinite(drake) else float(max(seen)),
+        tolerance=float(tol),
+        passed=bool(passed),
+        error=float(err) if np.isfinite(err) else None,
+        unit="g",
+        contact_model=model,
+        note=f"Drake bracket [{lo:.4g}, {_text(hi)}] from the probes {probes}; LP to 1e-4 g "
+        f"(a value 'none': no threshold, shown as the highest peak run)",
+    )
