@@ -4,15 +4,18 @@ simulation"). Every comparison is a `Row`; the topics are contact_kinematics,
 motion, contact_force, condition_1, condition_3 and ideal_model.
 
 Modules, bottom to top (each imports only those above it in this list):
-- `rows`: the `Row` model and its builders (`series_row`, `bounded_row`, `value_row`, `outcome_row`);
+- `rows`: the `Row` model (kind "verdict" or "measured") and its builders (`series_row`, `bounded_row`,
+  `value_row`, `outcome_row`, `measured_row`);
 - `runs`: the Drake runs the topics use (`validation_scenario`, `make_validation_diagram`,
   `recorder_ports`, `run`, `locked_run`, `ellipse_run`);
 - `kinematics`: contact_kinematics, Montana's eqs. 31-34 against Drake's contact points (Fig. 6, the ellipse);
 - `motion`: eq. 6; `forces`: contact_force, eq. 11;
-- `conditions`: condition_1 (Table I (b) against (c), fingers locked) and condition_3 ((a) against (c), drops);
+- `conditions`: condition_1 (Table I (b) against (c), fingers locked) and condition_3 ((a) against (c), drops,
+  the threshold peak: the LP's against Drake's bisection);
 - `ideal`: ideal_model, k_d = 0 on bilateral rolling constraints and in Drake's contact;
 - `report`: validation.md and the validation.json document;
-- `suite`: `Settings`, `run_suite` and `run_validation` (writes the outputs).
+- `suite`: `Settings`, `run_suite` and `run_validation` (writes the outputs);
+- `mutations`: the implementation broken on purpose, the fast rows recomputed (scripts/mutation_table.py).
 
 May import `analysis` (the rigid model's predictions are `rolldrake.analysis.rigid`) and every
 simulation layer below it (runs, outputs: the plots are `rolldrake.simulation.outputs.validation_plot`)."""

@@ -194,31 +194,34 @@ def condition_3_rows(duration: float, models=("point",)) -> tuple[list[Row], dic
                 )
             )
             if r.ts.report.I_I == 0 and need > 0 and kept:  # no internal force: the rigid model's forces are unique
-                rows.append(
-                    value_row(
-                        "condition_3",
-                        f"{name}: smallest normal force during that move (unique: I_I = 0)",
-                        need,
-                        fmin,
-                        tolerance=FORCE_ABS_TOL + FORCE_REL_TOL * need,
-                        unit="N",
-                        contact_model=r.sc.plant.contact_model,
-                    )
-                )
+                rows.append(force_row(name, need, fmin, r.sc.plant.contact_model))
             curves[f"{name}, {peak_g:g} g" + ("" if model == "point" else f", {model}")] = (
                 r.log["t"],
                 r.log["zeta"][:, iy],
                 r.log["zeta_d"][:, iy],
             )
-        rows.append(_threshold_row(name, model, duration, last, followed))
+        lp = lp_threshold(last.ts.grasp, last.ts.zeta, last.sc.gravity)
+        rows.append(threshold_row(name, model, lp, *drake_threshold(name, model, duration, followed)))
     return rows, curves
 
 
-def _threshold_row(name: str, model: str, duration: float, r, followed: dict) -> Row:
-    """The threshold peak: the rigid LP's against Drake's bisection, within
-    half the last bracket plus C3_LAG; a threshold on one side only fails."""
-    lp = lp_threshold(r.ts.grasp, r.ts.zeta, r.sc.gravity)
-    lo, hi, seen = drake_threshold(name, model, duration, followed)
+def force_row(name: str, need: float, fmin: float, model: str) -> Row:
+    """The rigid model's smallest normal force (unique when I_I = 0) against the run's."""
+    return value_row(
+        "condition_3",
+        f"{name}: smallest normal force during that move (unique: I_I = 0)",
+        need,
+        fmin,
+        tolerance=FORCE_ABS_TOL + FORCE_REL_TOL * need,
+        unit="N",
+        contact_model=model,
+    )
+
+
+def threshold_row(name: str, model: str, lp: float, lo: float, hi: float, seen: dict) -> Row:
+    """The threshold peak: the rigid LP's (`lp`) against Drake's bisection
+    (`drake_threshold`'s lo, hi, seen), within half the last bracket plus
+    C3_LAG; a threshold on one side only fails."""
     drake = (lo + hi) / 2 if np.isfinite(hi) else np.inf
     tol = (hi - lo) / 2 + C3_LAG if np.isfinite(hi) else C3_LAG
     probes = ", ".join(f"{p:.4g} g {'followed' if ok else 'not'}" for p, ok in sorted(seen.items()))

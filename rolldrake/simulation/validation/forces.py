@@ -17,6 +17,13 @@ from rolldrake.simulation.validation.runs import Run
 FORCE_REL_TOL, FORCE_ABS_TOL = 0.05, 0.3
 
 
+def eq11_force(D_O, Minv, w_F, h_B, DOdot, pdot_B) -> np.ndarray:
+    """Eq. 11: f_CO = (D_O M_B^-1 D_O^T)^-1 (-D_O M_B^-1 w_F + D_O M_B^-1 h_B - D_O-dot p_B-dot),
+    w_F the fingers' wrench on the objects, h_B gravity's."""
+    S = D_O @ Minv @ D_O.T
+    return np.linalg.solve(S, -D_O @ Minv @ w_F + D_O @ Minv @ h_B - DOdot @ pdot_B)
+
+
 def contact_force_rows(r: Run, t_from: float) -> tuple[list[Row], dict]:
     """Eq. 11 at every sample: the force between objects from Drake's finger
     contact forces (their wrenches on the objects, moments included), gravity
@@ -49,10 +56,7 @@ def contact_force_rows(r: Run, t_from: float) -> tuple[list[Row], dict]:
         xp[:nq] += eps * qdot
         xm[:nq] -= eps * qdot
         DOdot = (ts.estimator.geometry(xp).D_O - ts.estimator.geometry(xm).D_O) / (2 * eps)
-        D_O = geo.D_O
-        S = D_O @ Minv @ D_O.T
-        f_CO = np.linalg.solve(S, -D_O @ Minv @ w_F + D_O @ Minv @ h_B - DOdot @ geo.pdot_B)  # (11)
-        pred.append(f_CO)
+        pred.append(eq11_force(geo.D_O, Minv, w_F, h_B, DOdot, geo.pdot_B))
         meas.append(rec["force"][k, grasp.n :, :2].ravel())
         normals.append(geo.n_O)
     pred, meas, normals = np.array(pred), np.array(meas), np.array(normals)
