@@ -70,8 +70,8 @@ def _condition_1(cur, out_dir, written) -> None:
 
 def _condition_3(cur, out_dir, written) -> None:
     fig, ax = plt.subplots(figsize=(5, 3.6))
-    for name, (t, y, yd) in cur.items():
-        (ln,) = ax.plot(t, 1e3 * y, label=f"{name}")
+    for k, (name, (t, y, yd)) in enumerate(cur.items()):  # tab20: up to 20 runs in distinct colours
+        (ln,) = ax.plot(t, 1e3 * y, label=f"{name}", color=plt.cm.tab20(k % 20))
         ax.plot(t, 1e3 * yd, "--", color=ln.get_color(), lw=1)
     _label(ax, "left.y commanded down (dashed) and simulated", "left.y [mm]", legend=7)
     _save(fig, out_dir, "condition_3.png", written)
