@@ -29,15 +29,20 @@ def quick(tmp_path_factory):
 #: has no threshold in the rigid LP (the squeeze raises every normal force) but slips in Drake above about 1.4 g
 KNOWN_FAILURES = {
     "fig3c (Condition 3 holds): left.y down 2.5 cm, peak 1.5 g; followed (1) or not (0)",
-    "fig3c: threshold peak of the downward move, LP none vs Drake 1.4 g",
+    "fig3c: threshold peak of the downward move",  # its name goes on with ", LP none vs Drake 1.4 g"
 }
+
+
+def _key(name: str) -> str:
+    """A row's name without the numbers a threshold row shows."""
+    return name.split(", LP")[0]
 
 
 def test_quick_validation_passes_every_row_but_the_known_failures(quick):
     proc, out = quick
     doc = json.loads((out / "validation.json").read_text())
     rows = doc["rows"]
-    failed = {r["name"] for r in rows if r["kind"] == "verdict" and not r["passed"]}
+    failed = {_key(r["name"]) for r in rows if r["kind"] == "verdict" and not r["passed"]}
     assert failed == KNOWN_FAILURES, proc.stdout + proc.stderr
     assert proc.returncode == 1 and proc.stderr.count("FAILED: ") == len(KNOWN_FAILURES)  # a failing verdict: exit 1
     assert (
@@ -50,7 +55,7 @@ def test_quick_validation_passes_every_row_but_the_known_failures(quick):
         assert "finding" not in r
         assert all(isinstance(r[k], (int, float)) and np.isfinite(r[k]) for k in ("predicted", "measured"))
         if r["kind"] == "verdict":
-            assert (r["passed"] is True or r["name"] in KNOWN_FAILURES) and np.isfinite(r["tolerance"])
+            assert (r["passed"] is True or _key(r["name"]) in KNOWN_FAILURES) and np.isfinite(r["tolerance"])
         else:  # measured: no verdict, no tolerance; only compliant contact of a rolling grasp is measured
             assert r["kind"] == "measured" and r["passed"] is None and r["tolerance"] is None
             assert r["contact_model"] == "hydroelastic", r["name"]
