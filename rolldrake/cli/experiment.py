@@ -21,6 +21,12 @@ def register(sub) -> None:
         help="theta_dot = J_F^+ C (zeta_d_dot + K (zeta_d - zeta)) instead of eq. 28",
     )
     p.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's)")
+    p.add_argument(
+        "--sensing",
+        choices=("state", "joints"),
+        help="what eq. 28 reads zeta from: the simulator's true state, or the finger joints alone "
+        "(rolling integrated from the starting grasp); default: the scenario's (state)",
+    )
     p.add_argument("--out", default="out/experiment", help="output directory (default: out/experiment)")
     p.add_argument("--meshcat", action="store_true", help="keep the Meshcat server open after the run")
     p.set_defaults(func=cmd_experiment)
@@ -44,6 +50,8 @@ def cmd_experiment(args) -> int:
         sc = load_experiment(args.scenario, args.contact)
         if args.feed_forward:
             sc.eq28.feed_forward = True
+        if args.sensing:
+            sc.sensing = args.sensing
         if args.duration is not None:
             check_flag("--duration", "duration", args.duration)
             sc.duration = args.duration

@@ -28,6 +28,12 @@ def register(sub) -> None:
     )
     p.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's)")
     p.add_argument("--contact", choices=("point", "hydroelastic"), help="override the scenario's contact model")
+    p.add_argument(
+        "--sensing",
+        choices=("state", "joints"),
+        help="what the controller reads zeta from: the simulator's true state, or the finger joints alone "
+        "(rolling integrated from the starting grasp); default: the scenario's (state)",
+    )
     p.add_argument("--force", action="store_true", help="simulate a grasp that fails Condition 1 or 3")
     p.add_argument("--out", default="out/track", help="output directory (default: out/track)")
     p.add_argument(
@@ -76,6 +82,8 @@ def scenario_from_args(args):
     if args.duration is not None:
         check_flag("--duration", "duration", args.duration)
         sc.duration = args.duration
+    if getattr(args, "sensing", None):
+        sc.sensing = args.sensing
     if args.move or args.duration is not None or args.joints is not None:
         validate(sc)
     return sc
@@ -165,6 +173,6 @@ def check_track_inputs(scenario: str | None, grasp: str | None) -> None:
     import argparse
 
     ns = argparse.Namespace(
-        scenario=scenario, grasp=grasp, hand=None, joints=None, move=[], duration=None, contact=None
+        scenario=scenario, grasp=grasp, hand=None, joints=None, move=[], duration=None, contact=None, sensing=None
     )
     load_inputs(ns, force=True)

@@ -71,6 +71,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "plant.discrete_contact_approximation": ("", "tamsi", "sap", "similar", "lagged"),
     "plant.contact_surface_representation": ("triangle", "polygon"),
     "internal_force.mode": ("qp", "none"),
+    "sensing": ("state", "joints"),
 }
 #: the most entries of a list or mapping (DEFAULT_MAX_ENTRIES for any other)
 MAX_ENTRIES: dict[str, int] = {

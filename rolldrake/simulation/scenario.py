@@ -125,6 +125,13 @@ class Scenario:
     # "Sampling"); models/scenarios/fig6.yaml samples at 250 Hz
     control_period: float = 0.0
     log_period: float = 0.008
+    # what the controller knows of the objects (docs/decisions/zeta-sensing.md): "state" reads zeta from
+    # the simulator's true state; "joints" integrates the rolling constraints from the finger joints
+    # alone, from the grasp the run starts in (systems/joint_estimator.py)
+    sensing: str = "state"
+    # with sensing "joints": project the estimate back onto the contacts (pads tangent, discs touching)
+    # after every plant step, which stops its drift in the contact normals
+    joint_projection: bool = True
     # a run fails (non-zero exit) when a contact carries no force, slips
     # faster than this, or a zeta error exceeds divergence_error
     slip_threshold: float = 0.01

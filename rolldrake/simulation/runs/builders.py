@@ -27,6 +27,7 @@ from rolldrake.simulation.scenario import Move, Scenario, ScenarioError, gains_o
 from rolldrake.simulation.systems.checks import RunChecks
 from rolldrake.simulation.systems.controller import RollingController
 from rolldrake.simulation.systems.estimator import ZetaEstimator
+from rolldrake.simulation.systems.joint_estimator import JointZetaEstimator, joint_encoders, sensed_state_port
 from rolldrake.simulation.systems.monitor import ContactMonitor
 
 
@@ -109,17 +110,45 @@ def add_estimator(builder, plant, hand: Hand, grasp: Grasp, zeta: tuple[str, ...
     return est
 
 
+def add_sensing(builder, plant, hand: Hand, grasp: Grasp, zeta, sc: Scenario, x0: np.ndarray, truth: ZetaEstimator):
+    """What the controller knows of zeta (sc.sensing): the true-state
+    estimator `truth` itself ("state"), or the joint-only estimator fed by
+    the hand's joint encoders (a constant selection of the finger joints'
+    entries of the plant state) from the starting state x0's grasp ("joints")."""
+    if sc.sensing == "state":
+        return truth
+    encoders = builder.AddNamedSystem("joint encoders", joint_encoders(plant, hand))
+    encoders.diagram_note = "θ, θ̇ of the finger joints only"
+    est = builder.AddNamedSystem(
+        "ζ from the joints",
+        JointZetaEstimator(
+            plant,
+            hand,
+            grasp,
+            zeta,
+            x0[hand.object_q],
+            x0[hand.finger_q],
+            sc.plant.time_step,
+            projection_iterations=1 if sc.joint_projection else 0,
+        ),
+    )
+    builder.Connect(plant.get_state_output_port(), encoders.get_input_port())
+    builder.Connect(encoders.get_output_port(), est.joint_input)
+    return est
+
+
 def add_rolling_controller(
     builder, plant, hand: Hand, grasp: Grasp, estimator, desired_port, sc: Scenario, zeta
 ) -> RollingController:
-    """The eq. 25 controller reading the plant state and the estimator's
-    geometry, driving the plant's actuation input."""
+    """The eq. 25 controller reading the estimator's state and geometry (the
+    plant state itself under true-state sensing, `sensed_state_port`),
+    driving the plant's actuation input."""
     kp, kv = gains_of(sc, zeta)
     ctrl = builder.AddNamedSystem(
         "eq. 25 controller",
         RollingController(plant, hand, grasp, kp, kv, sc.internal_force, sc.self_motion, sc.control_period),
     )
-    builder.Connect(plant.get_state_output_port(), ctrl.state_input)
+    builder.Connect(sensed_state_port(plant, estimator), ctrl.state_input)
     builder.Connect(estimator.geometry_output, ctrl.geometry_input)
     builder.Connect(desired_port, ctrl.desired_input)
     builder.Connect(ctrl.tau_output, plant.get_actuation_input_port())

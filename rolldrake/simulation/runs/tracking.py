@@ -37,6 +37,7 @@ from rolldrake.simulation.runs.builders import (
     add_plant_with_hand_and_objects,
     add_rolling_controller,
     add_run_checks,
+    add_sensing,
     load_run_grasp,
     scene_bounds,
 )
@@ -66,6 +67,9 @@ class TrackingSystem:
     desired: object
     loggers: dict
     visualizer: object | None
+    # what the controller reads zeta from: `estimator` itself under true-state sensing, else the
+    # joint-only estimator (systems/joint_estimator.py); monitor and run checks always read the truth
+    sensor: object = None
 
 
 def make_tracking_diagram(
@@ -109,8 +113,10 @@ def build_zeta_run(
     plant, scene_graph, hand = add_plant_with_hand_and_objects(builder, sc, grasp, customize=customize)
     zeta_nominal = report.motion.E_B @ np.concatenate([np.r_[o.position, 0.0] for o in grasp.objects])
     estimator = add_estimator(builder, plant, hand, grasp, zeta)
+    x0 = starting_state(plant, hand, grasp, zeta, zeta_nominal, sc) if sc.sensing != "state" else None
+    sensor = add_sensing(builder, plant, hand, grasp, zeta, sc, x0, estimator)
     desired = add_desired_trajectory(builder, zeta_nominal, zeta, sc.moves, sc.duration)
-    controller, ports, more = add_controller(builder, plant, hand, grasp, estimator, desired.get_output_port(), zeta)
+    controller, ports, more = add_controller(builder, plant, hand, grasp, sensor, desired.get_output_port(), zeta)
     monitor = add_contact_monitor(builder, plant, scene_graph, hand, grasp, estimator)
     checks = add_run_checks(builder, plant, hand, estimator, desired.get_output_port(), monitor, zeta, sc, stop)
     ports = {
@@ -118,7 +124,10 @@ def build_zeta_run(
         "state": plant.get_state_output_port(),
         "tau": ports["tau"],
         "contacts": monitor.contacts_output,
+        "zeta_est": sensor.zeta_output,
     } | ports
+    if sensor is not estimator:
+        ports["p_B_est"] = sensor.p_hat_output
     loggers = add_loggers(builder, ports, sc.log_period)
     if extra_ports is not None:
         loggers.update(add_loggers(builder, extra_ports(builder, plant, scene_graph, hand, grasp), sc.log_period))
@@ -126,18 +135,23 @@ def build_zeta_run(
     diagram = builder.Build()
     diagram.set_name(name)
     parts = (grasp, report, zeta, zeta_nominal, estimator, controller, monitor, checks, desired, loggers, visualizer)
-    return system(diagram, plant, scene_graph, hand, *parts, **more)
+    return system(diagram, plant, scene_graph, hand, *parts, sensor=sensor, **more)
+
+
+def starting_state(plant, hand: Hand, grasp: Grasp, zeta, zeta_nominal, sc: Scenario) -> np.ndarray:
+    """The run's starting state: objects at zeta_d(0) + initial_error, pads
+    placed by inverse kinematics (also the grasp a joint-sensing run starts from)."""
+    err = np.array([sc.initial_error.get(z, 0.0) for z in zeta])
+    try:
+        p_B = object_poses(grasp, zeta, zeta_nominal + err)
+        return initial_state(plant, hand, grasp, p_B)
+    except InputError as e:  # no such placement (object_poses), no such pad posture (HandError)
+        raise ScenarioError(f"{sc.source}: starting state (grasp, hand, initial_error): {e}") from None
 
 
 def initial_plant_state(ts: TrackingSystem, sc: Scenario) -> np.ndarray:
-    """The run's starting state: objects at zeta_d(0) + initial_error, pads
-    placed by inverse kinematics."""
-    err = np.array([sc.initial_error.get(z, 0.0) for z in ts.zeta])
-    try:
-        p_B = object_poses(ts.grasp, ts.zeta, ts.zeta_nominal + err)
-        return initial_state(ts.plant, ts.hand, ts.grasp, p_B)
-    except InputError as e:  # no such placement (object_poses), no such pad posture (HandError)
-        raise ScenarioError(f"{sc.source}: starting state (grasp, hand, initial_error): {e}") from None
+    """The run's starting state (`starting_state`)."""
+    return starting_state(ts.plant, ts.hand, ts.grasp, ts.zeta, ts.zeta_nominal, sc)
 
 
 FAILURE_KINDS = ("contact lost", "left the pad", "unexpected contact", "slip", "diverged", "interrupted", "timeout")
@@ -173,7 +187,7 @@ def simulate_tracking(
     return RunResult(log, summarize(ts, sc, root, log, wall, failure), failure)
 
 
-STANDARD_LOGS = ("zeta_desired", "state", "tau", "contacts", "internal_force")
+STANDARD_LOGS = ("zeta_desired", "state", "tau", "contacts", "internal_force", "zeta_est", "p_B_est")
 
 
 def collect_log(ts: TrackingSystem, root) -> dict:
@@ -189,13 +203,20 @@ def collect_log(ts: TrackingSystem, root) -> dict:
     k = len(ts.monitor.names)
     contacts = L["contacts"]
     extra = {name: L[name].T for name in L if name not in STANDARD_LOGS}  # make_tracking_diagram's extra_ports
+    m = len(ts.hand.objects)
+    p_B = q[ts.hand.object_q].T.reshape(n_t, m, 3)
+    p_B_est = L["p_B_est"].T.reshape(n_t, m, 3) if "p_B_est" in L else p_B
     return (
         extra
         | {
             "t": t,
-            "zeta": ts.estimator.zeta_of(state).T,
+            "zeta": ts.estimator.zeta_of(state).T,  # the truth, whatever the controller senses
+            "zeta_est": L["zeta_est"].T,  # what the controller read (= zeta under true-state sensing)
             "zeta_d": L["zeta_desired"][:I_M].T,
-            "p_B": q[ts.hand.object_q].T.reshape(n_t, len(ts.hand.objects), 3),  # x, y, phi per object
+            "p_B": p_B,  # x, y, phi per object
+            "p_B_est": p_B_est,
+            "drift": np.linalg.norm(p_B_est[..., :2] - p_B[..., :2], axis=-1),  # |p_B_hat - p_B| per object [m]
+            "drift_angle": np.abs(p_B_est[..., 2] - p_B[..., 2]),  # |phi_hat - phi| per object [rad]
             "q": q[ts.hand.finger_q].T,
             "v": v.T,
             "tau": L["tau"].T,
@@ -226,6 +247,7 @@ def summarize(ts: TrackingSystem, sc: Scenario, root, log, wall, failure) -> dic
         "zeta": list(ts.zeta),
         "moves": [{"zeta": m.zeta, "delta": m.delta, "start": m.start, "end": m.end} for m in sc.moves],
         "final_error": {name: float(e) for name, e in zip(ts.zeta, err)},
+        **sensing_summary(ts, sc, log),
         "max_abs_error_second_half": {
             name: float(np.max(np.abs(log["zeta"][late, i] - log["zeta_d"][late, i]))) if late.any() else None
             for i, name in enumerate(ts.zeta)
@@ -241,6 +263,27 @@ def summarize(ts: TrackingSystem, sc: Scenario, root, log, wall, failure) -> dic
         "internal_force_qp_failures": ts.controller.qp_failures(ts.controller.GetMyContextFromRoot(root)),
         "wall_time": wall,
         "realtime_factor": t_end / wall if wall > 0 else None,
+    }
+
+
+def sensing_summary(ts: TrackingSystem, sc: Scenario, log) -> dict:
+    """What the controller sensed, and the estimate's drift from the truth
+    per object (position [m], angle [rad]) at the end and its largest."""
+    names = [o.name for o in ts.grasp.objects]
+    n_t = len(log["t"])
+
+    def per_object(a, pick):
+        return {k: float(pick(a[:, i])) if n_t else None for i, k in enumerate(names)}
+
+    return {
+        "sensing": sc.sensing + (" (projected)" if sc.sensing == "joints" and sc.joint_projection else ""),
+        "drift_final": per_object(log["drift"], lambda c: c[-1]),
+        "drift_max": per_object(log["drift"], np.max),
+        "drift_angle_final": per_object(log["drift_angle"], lambda c: c[-1]),
+        "drift_angle_max": per_object(log["drift_angle"], np.max),
+        "final_error_sensed": {
+            z: float(log["zeta_est"][-1, i] - log["zeta_d"][-1, i]) if n_t else None for i, z in enumerate(ts.zeta)
+        },
     }
 
 

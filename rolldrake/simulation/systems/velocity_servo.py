@@ -34,6 +34,7 @@ from rolldrake.simulation.numerics.kernels import contact_components, qp_constra
 from rolldrake.simulation.numerics.smallmat import matvec
 from rolldrake.simulation.plant.hand import Hand
 from rolldrake.simulation.scenario import ScenarioError
+from rolldrake.simulation.systems.joint_estimator import sensed_state_port
 
 
 class Eq28Gains(NamedTuple):
@@ -250,7 +251,7 @@ def add_velocity_servo(builder, plant, hand: Hand, grasp, estimator, desired_por
         ),
     )
     servo.diagram_note = "θ̇ = K J_F⁺ C (ζ_d − ζ) (eq. 28), C = D_LB B\n+ null-space self-motion; preload at t = 0"
-    builder.Connect(plant.get_state_output_port(), servo.state_input)
+    builder.Connect(sensed_state_port(plant, estimator), servo.state_input)
     builder.Connect(estimator.geometry_output, servo.geometry_input)
     builder.Connect(desired_port, servo.desired_input)
     servo_pd = builder.AddNamedSystem("joint velocity servo", make_servo_reference(plant, hand, sc.plant.time_step))
