@@ -108,4 +108,5 @@ nav:
       - decisions/batched-analysis.md
       - decisions/dask-cells.md
       - decisions/input-limits.md
+      - decisions/zeta-sensing.md
   - Performance: performance.md
