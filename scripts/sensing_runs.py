@@ -7,9 +7,10 @@ shown on docs/decisions/zeta-sensing.md).
 
 Each run is the command line's (`rolldrake track`, `rolldrake experiment` with --sensing, --contact,
 --duration; the unprojected estimator through a copy of the scenario file with `joint_projection:
-false`), one at a time; its log.npz and summary.json stay in OUT/NAME. From each log: the true
-zeta error and the estimate's drift (|p_B_hat - p_B| per object, position and angle) at t = 1 s and
-at the end, and the largest drift. --reuse reads the outputs already in OUT instead of running.
+false`; `camera` with the scenario's default camera), one at a time; its log.npz and summary.json
+stay in OUT/NAME. From each log: the true zeta error and the estimate's drift (|p_B_hat - p_B| per
+object, position and angle) at t = 1 s and at the end, and the largest drift. --reuse reads the
+outputs already in OUT instead of running.
 """
 
 from __future__ import annotations
@@ -26,12 +27,20 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-SCENARIOS = {"fig6": ("track", ROOT / "models/scenarios/fig6.yaml"), "sec9": ("experiment", ROOT / "models/scenarios/sec9.yaml")}
+SCENARIOS = {
+    "fig6": ("track", ROOT / "models/scenarios/fig6.yaml"),
+    "sec9": ("experiment", ROOT / "models/scenarios/sec9.yaml"),
+}
 #: (name, scenario, contact, sensing); sensing "joints, unprojected" runs through a scenario copy
 RUNS = [
     (f"{sc}_{contact}_{tag}", sc, contact, sensing)
     for contact in ("point", "hydroelastic")
-    for tag, sensing in (("joints", "joints"), ("unprojected", "joints, unprojected"), ("state", "state"))
+    for tag, sensing in (
+        ("joints", "joints"),
+        ("unprojected", "joints, unprojected"),
+        ("state", "state"),
+        ("camera", "camera"),
+    )
     for sc in ("fig6", "sec9")
     if not (contact == "hydroelastic" and tag == "unprojected")
 ]

@@ -111,6 +111,8 @@ def _inside(pattern):
 
 def _outside(pattern):
     lo, hi, lo_open, hi_open = limits.range_of(pattern)
+    if isinstance(lo, int) and isinstance(hi, int):  # an integer field: the nearest integers outside
+        return [lo - 1, hi + 1]
     return [lo if lo_open else lo - max(1.0, abs(lo)), hi if hi_open else hi * 2 + 1]
 
 

@@ -223,3 +223,62 @@ def test_fig6_run_sensed_from_the_joints_tracks_and_logs_its_drift(fig6):
     assert 0 < max(s["drift_max"].values()) < 3e-3 and max(s["drift_angle_max"].values()) < 0.02
     # under true-state sensing the estimate is the truth
     assert np.all(state.log["drift"] == 0) and np.array_equal(state.log["zeta_est"], state.log["zeta"])  # exact: same
+
+
+def _fixed_camera_diagram(ts, x_true, p_hat0, cam):
+    """A JointZetaEstimator corrected by a Camera, both fed constant inputs:
+    the joints at rest, the objects where x_true has them."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from rolldrake.simulation.systems.camera import Camera
+
+    b = DiagramBuilder()
+    est = b.AddSystem(
+        JointZetaEstimator(ts.plant, ts.hand, ts.grasp, ts.zeta, p_hat0, x_true[ts.hand.finger_q], 0.001, 0, camera=cam)
+    )
+    camera = b.AddSystem(
+        Camera(ts.plant, ts.hand, cam.rate, cam.noise_position, cam.noise_angle, cam.latency, cam.seed, 1.0)
+    )
+    b.Connect(camera.frame_output, est.camera_input)
+    b.ExportInput(camera.state_input, "x")
+    b.ExportInput(est.joint_input, "joints")
+    d = b.Build()
+    return d, est, camera
+
+
+def test_camera_frames_arrive_late_with_seeded_noise_and_correct_the_estimate(fig6):
+    """A camera at 20 Hz, 20 ms late: by t = 0.2505 s the newest frame delivered
+    is the one taken at 0.2 s (the one of 0.25 s arrives at 0.27 s), its poses
+    the truth plus frame 4's draw of default_rng(seed) times the standard
+    deviations. With the joints at rest and the estimate 1 mm and 10 mrad off,
+    each of the five frames delivered by then (taken at 0, 0.05, ..., 0.2 s)
+    moves it by gain times its error: (1 - gain)^5 of the offset is left."""
+    from pydrake.systems.analysis import Simulator
+
+    from rolldrake.simulation.scenario import CameraSpec
+
+    _, ts, x0 = fig6
+    nB = ts.hand.object_q.size
+    offset = np.tile([1e-3, -1e-3, 0.01], nB // 3)
+    p_true = x0[ts.hand.object_q]
+    noiseless = CameraSpec(rate=20.0, noise_position=0.0, noise_angle=0.0, latency=0.02, seed=3, gain=0.4)
+    d, est, _ = _fixed_camera_diagram(ts, x0, p_true + offset, noiseless)
+    sim = Simulator(d)
+    ctx = sim.get_mutable_context()
+    d.get_input_port(0).FixValue(ctx, x0)
+    d.get_input_port(1).FixValue(ctx, np.r_[x0[ts.hand.finger_q], np.zeros(ts.hand.finger_q.size)])
+    sim.AdvanceTo(0.2505)
+    p_hat = est.p_hat_output.Eval(est.GetMyContextFromRoot(ctx))
+    assert np.allclose(p_hat - p_true, 0.6**5 * offset, rtol=1e-9, atol=1e-15)  # round-off of five corrections
+
+    noisy = CameraSpec(rate=20.0, noise_position=2e-4, noise_angle=2e-3, latency=0.02, seed=3, gain=0.4)
+    d, est, camera = _fixed_camera_diagram(ts, x0, p_true, noisy)
+    sim = Simulator(d)
+    ctx = sim.get_mutable_context()
+    d.get_input_port(0).FixValue(ctx, x0)
+    d.get_input_port(1).FixValue(ctx, np.r_[x0[ts.hand.finger_q], np.zeros(ts.hand.finger_q.size)])
+    sim.AdvanceTo(0.2505)
+    frame = camera.frame_output.Eval(camera.GetMyContextFromRoot(ctx))
+    draws = np.random.default_rng(3).normal(size=(int(np.ceil(1.0 * 20)) + 2, nB))
+    assert frame[0] == pytest.approx(0.2, abs=1e-9)  # the capture time, on the plant's time grid
+    assert np.allclose(frame[1:], p_true + draws[4] * np.tile([2e-4, 2e-4, 2e-3], nB // 3), atol=1e-15)

@@ -23,9 +23,10 @@ def register(sub) -> None:
     p.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's)")
     p.add_argument(
         "--sensing",
-        choices=("state", "joints"),
+        choices=("state", "joints", "camera"),
         help="what eq. 28 reads zeta from: the simulator's true state, or the finger joints alone "
-        "(rolling integrated from the starting grasp); default: the scenario's (state)",
+        "(rolling integrated from the starting grasp), or the joints corrected by a camera's frames (the "
+        "scenario's camera); default: the scenario's (state)",
     )
     p.add_argument("--out", default="out/experiment", help="output directory (default: out/experiment)")
     p.add_argument("--meshcat", action="store_true", help="keep the Meshcat server open after the run")

@@ -30,9 +30,10 @@ def register(sub) -> None:
     p.add_argument("--contact", choices=("point", "hydroelastic"), help="override the scenario's contact model")
     p.add_argument(
         "--sensing",
-        choices=("state", "joints"),
+        choices=("state", "joints", "camera"),
         help="what the controller reads zeta from: the simulator's true state, or the finger joints alone "
-        "(rolling integrated from the starting grasp); default: the scenario's (state)",
+        "(rolling integrated from the starting grasp), or the joints corrected by a camera's frames (the "
+        "scenario's camera); default: the scenario's (state)",
     )
     p.add_argument("--force", action="store_true", help="simulate a grasp that fails Condition 1 or 3")
     p.add_argument("--out", default="out/track", help="output directory (default: out/track)")

@@ -48,6 +48,9 @@ RANGES: dict[str, tuple] = {
     "generated_hand.pad_ratio": (0.0, 100.0, True),
     "generated_hand.clearance": (0.0, 10.0, True),
     "generated_hand.bends[]": (0.0, 180.0, True, True),  # a finger bent 180 deg folds onto itself
+    "camera.rate": (0.0, 1e4, True), "camera.noise_position": (0.0, 1.0, False),
+    "camera.noise_angle": (0.0, 10.0, False), "camera.latency": (0.0, 10.0, False),
+    "camera.seed": (0, 2**31 - 1, False), "camera.gain": (0.0, 1.0, True),
     "plant.time_step": (0.0, MAX_TIME_STEP, True),  # > 0: the runs need a discrete plant
     "plant.penetration_allowance": (0.0, 1.0, True),
     "plant.stiction_tolerance": (0.0, 1.0, True),
@@ -71,7 +74,7 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "plant.discrete_contact_approximation": ("", "tamsi", "sap", "similar", "lagged"),
     "plant.contact_surface_representation": ("triangle", "polygon"),
     "internal_force.mode": ("qp", "none"),
-    "sensing": ("state", "joints"),
+    "sensing": ("state", "joints", "camera"),
 }
 #: the most entries of a list or mapping (DEFAULT_MAX_ENTRIES for any other)
 MAX_ENTRIES: dict[str, int] = {

@@ -89,6 +89,21 @@ class SelfMotion:
     kv: float = 200.0
 
 
+@dataclass
+class CameraSpec:
+    """A camera on the objects for `sensing: camera` (systems/camera.py): frames at `rate` [Hz], each
+    delivered `latency` [s] after it is taken, with Gaussian noise (standard deviations noise_position
+    [m] on x, y and noise_angle [rad] on phi; numpy's default_rng(seed)); each frame moves the
+    joint-integrated estimate by `gain` times its difference from the estimate at the frame's capture."""
+
+    rate: float = 30.0
+    noise_position: float = 0.0002
+    noise_angle: float = 0.002
+    latency: float = 0.033
+    seed: int = 0
+    gain: float = 0.3
+
+
 def default_plant() -> MultibodyPlantConfig:
     # contact results on demand (only the contact monitor reads them, at log times), not at every step;
     # SAP's near-rigid regularization 10 times below Drake's default (docs/decisions/contact-parameters.md: with the
@@ -127,8 +142,10 @@ class Scenario:
     log_period: float = 0.008
     # what the controller knows of the objects (docs/decisions/zeta-sensing.md): "state" reads zeta from
     # the simulator's true state; "joints" integrates the rolling constraints from the finger joints
-    # alone, from the grasp the run starts in (systems/joint_estimator.py)
+    # alone, from the grasp the run starts in (systems/joint_estimator.py); "camera" corrects that
+    # estimate with the frames of a camera on the objects (camera below)
     sensing: str = "state"
+    camera: CameraSpec = field(default_factory=CameraSpec)
     # with sensing "joints": project the estimate back onto the contacts (pads tangent, discs touching)
     # after every plant step, which stops its drift in the contact normals
     joint_projection: bool = True

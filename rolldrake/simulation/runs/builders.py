@@ -24,6 +24,7 @@ from rolldrake.simulation.plant.hand import Hand, HandError, describe_hand
 from rolldrake.simulation.plant.objects import add_discs, combined_friction, object_friction
 from rolldrake.simulation.runs.base import add_plant, make_parser
 from rolldrake.simulation.scenario import Move, Scenario, ScenarioError, gains_of
+from rolldrake.simulation.systems.camera import Camera
 from rolldrake.simulation.systems.checks import RunChecks
 from rolldrake.simulation.systems.controller import RollingController
 from rolldrake.simulation.systems.estimator import ZetaEstimator
@@ -114,7 +115,8 @@ def add_sensing(builder, plant, hand: Hand, grasp: Grasp, zeta, sc: Scenario, x0
     """What the controller knows of zeta (sc.sensing): the true-state
     estimator `truth` itself ("state"), or the joint-only estimator fed by
     the hand's joint encoders (a constant selection of the finger joints'
-    entries of the plant state) from the starting state x0's grasp ("joints")."""
+    entries of the plant state) from the starting state x0's grasp ("joints"),
+    corrected by a camera's frames ("camera")."""
     if sc.sensing == "state":
         return truth
     encoders = builder.AddNamedSystem("joint encoders", joint_encoders(plant, hand))
@@ -129,11 +131,21 @@ def add_sensing(builder, plant, hand: Hand, grasp: Grasp, zeta, sc: Scenario, x0
             x0[hand.object_q],
             x0[hand.finger_q],
             sc.plant.time_step,
-            projection_iterations=1 if sc.joint_projection else 0,
+            # a camera's frames correct the normal drift themselves; projecting onto the pads would undo them
+            projection_iterations=1 if sc.joint_projection and sc.sensing == "joints" else 0,
+            camera=sc.camera if sc.sensing == "camera" else None,
         ),
     )
     builder.Connect(plant.get_state_output_port(), encoders.get_input_port())
     builder.Connect(encoders.get_output_port(), est.joint_input)
+    if sc.sensing == "camera":
+        c = sc.camera
+        camera = builder.AddNamedSystem(
+            "camera",
+            Camera(plant, hand, c.rate, c.noise_position, c.noise_angle, c.latency, c.seed, sc.duration),
+        )
+        builder.Connect(plant.get_state_output_port(), camera.state_input)
+        builder.Connect(camera.frame_output, est.camera_input)
     return est
 
 

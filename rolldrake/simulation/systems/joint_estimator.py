@@ -60,7 +60,9 @@ class JointZetaEstimator(LeafSystem):
     is the grasp it starts from (the objects' poses and the joint angles at
     t = 0); time_step the plant's;
     projection_iterations Gauss-Newton steps onto the contact manifold after
-    every update (0: pure integration)."""
+    every update (0: pure integration); camera (a `scenario.CameraSpec`) adds
+    the input `camera_frame` ([capture time, p_B measured], `camera.Camera`)
+    and corrects the estimate with each frame."""
 
     def __init__(
         self,
@@ -72,6 +74,7 @@ class JointZetaEstimator(LeafSystem):
         theta0: np.ndarray,
         time_step: float,
         projection_iterations: int = 1,
+        camera=None,
     ):
         super().__init__()
         if 2 * grasp.r + len(zeta) != 3 * grasp.m:
@@ -103,6 +106,14 @@ class JointZetaEstimator(LeafSystem):
         self.joint_input = self.DeclareVectorInputPort("joint_state", 2 * nF)
         # [p_B_hat (3m), theta (nF) at the last update]
         self._est = self.DeclareDiscreteState(np.r_[np.asarray(p_B0, float), np.asarray(theta0, float)])
+        self._h = float(time_step)
+        self._camera = camera  # scenario.CameraSpec, or None: joints alone
+        if camera is not None:
+            # a frame corrects the estimate by gain (z - p_B_hat at its capture time), carried to now by the
+            # joints: the snapshots of p_B_hat at the capture times still in flight, and the last frame used
+            self._slots = int(np.ceil(camera.latency * camera.rate + 1e-9)) + 1
+            self.camera_input = self.DeclareVectorInputPort("camera_frame", 1 + nB)
+            self._snap = self.DeclareDiscreteState(np.r_[-1.0, np.tile(np.r_[-1.0, np.zeros(nB)], self._slots)])
         self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._update)
         self.estimated_state_output = self.DeclareVectorOutputPort("estimated_state", self._nx, self._calc_x_hat)
         self.p_hat_output = self.DeclareVectorOutputPort("p_hat", nB, self._calc_p_hat)
@@ -146,7 +157,30 @@ class JointZetaEstimator(LeafSystem):
 
     def _update(self, context, discrete_state):
         x = self.estimated_state_output.Eval(context)
-        discrete_state.set_value(self._est, np.r_[x[self._obj_q], x[self._fq]])
+        p = x[self._obj_q].copy()
+        if self._camera is not None:
+            p = self._correct(context, discrete_state, p)
+        discrete_state.set_value(self._est, np.r_[p, x[self._fq]])
+
+    def _correct(self, context, discrete_state, p):
+        """p_B_hat corrected by the camera frame that arrived since the last update, if any."""
+        cam, h = self._camera, self._h
+        snap = context.get_discrete_state(self._snap).value().copy()
+        last, S = snap[0], snap[1:].reshape(self._slots, -1)
+        t = context.get_time()
+        if abs(t - round(t * cam.rate) / cam.rate) < 0.25 * h:  # a capture time: remember p_B_hat now
+            S = np.vstack([S[1:], np.r_[t, p]])
+        frame = self.camera_input.Eval(context)
+        if frame[0] > last + 0.25 * h:
+            hit = np.flatnonzero(np.abs(S[:, 0] - frame[0]) < 0.25 * h)
+            if hit.size:
+                corr = cam.gain * (frame[1:] - S[hit[0], 1:])
+                p = p + corr
+                later = S[:, 0] > frame[0] + 0.25 * h
+                S[later, 1:] += corr
+            last = frame[0]
+        discrete_state.set_value(self._snap, np.r_[last, S.ravel()])
+        return p
 
     def set_start(self, context, p_B0: np.ndarray, theta0: np.ndarray) -> None:
         """Start from another grasp (object poses and joint angles)."""
