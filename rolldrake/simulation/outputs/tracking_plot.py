@@ -1,6 +1,7 @@
 """tracking.png for any grasp, in the layout of Fig. 6: (a) the motion of the
 objects (start dotted, end solid; radii from the grasp) and their centre
-paths magnified, then one panel per zeta component, desired and actual."""
+paths magnified, then one panel per zeta component, desired and actual (and
+the controller's estimate when it did not read the true state)."""
 
 from __future__ import annotations
 
@@ -36,6 +37,9 @@ def plot_tracking(
     suptitle: str | None = None,
 ) -> None:
     t, z, zd, p_B = log["t"], log["zeta"], log["zeta_d"], log["p_B"]
+    # what the controller read, when it was not the truth (sensing: joints, camera)
+    sensed = log.get("zeta_est")
+    sensed = sensed if sensed is not None and not np.array_equal(sensed, z) else None
     zeta = list(zeta)
     order = objects or list(dict.fromkeys(n.rsplit(".", 1)[0] for n in zeta))
     m, I_M = p_B.shape[1], len(zeta)
@@ -82,6 +86,8 @@ def plot_tracking(
         a.plot(t, zd[:, k], "k--", lw=1.2, label="desired")
         obj = order.index(name.rsplit(".", 1)[0]) if name.rsplit(".", 1)[0] in order else k
         a.plot(t, z[:, k], color=COLORS[obj % len(COLORS)], lw=1.6, label="actual")
+        if sensed is not None:
+            a.plot(t, sensed[:, k], color="0.45", ls=":", lw=1.4, label="sensed (estimate)")
         a.set_xlabel("t [s]")
         a.set_ylabel(zeta_label(name, order))
         head = f"({string.ascii_lowercase[1 + k]}) {zeta_label(name, order).split(' [')[0]}"

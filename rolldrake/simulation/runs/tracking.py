@@ -309,6 +309,8 @@ def write_outputs(
 
     radii = [o.radius for o in ts.grasp.objects]
     title = f"{Path(ts.grasp.source).name}, {sc.plant.contact_model} contact"
+    if sc.sensing != "state":
+        title += f", ζ sensed from the {'joints' if sc.sensing == 'joints' else 'joints and a camera'}"
     names = [o.name for o in ts.grasp.objects]
     steps = [
         (
