@@ -42,7 +42,6 @@ RUNS = [
         ("camera", "camera"),
     )
     for sc in ("fig6", "sec9")
-    if not (contact == "hydroelastic" and tag == "unprojected")
 ]
 
 

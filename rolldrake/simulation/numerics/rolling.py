@@ -34,10 +34,12 @@ from rolldrake.simulation.numerics.smallmat import matmul, matvec, solve, tmatmu
 #: The eigenvalues of G^T G below this fraction of the largest are directions
 #: `project_contacts` leaves alone: the contacts can be dependent (Fig. 3(c):
 #: five on four centre coordinates), never constrain an angle, and some
-#: directions only to second order (Section IX's discs side by side). 1e-2:
-#: a direction is corrected when its gradient is at least 0.1 of the best
-#: determined one's, so a gap inconsistency of g moves it by at most ~10 g.
-PROJECTION_CUTOFF = 1e-2
+#: directions only to second order (Section IX's discs side by side). 0.1: a
+#: direction is corrected when its gradient is at least 0.32 of the best
+#: determined one's, so an inconsistency g of the gaps moves it by at most
+#: about 3 g (1e-2 let Section IX's hydroelastic run slip at 0.78 s, its right
+#: disc's estimate 1.8 mm off; Fig. 6 is the same with either).
+PROJECTION_CUTOFF = 1e-1
 
 
 @njit(cache=True, error_model="numpy")
