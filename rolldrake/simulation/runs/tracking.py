@@ -124,10 +124,9 @@ def build_zeta_run(
         "state": plant.get_state_output_port(),
         "tau": ports["tau"],
         "contacts": monitor.contacts_output,
-        "zeta_est": sensor.zeta_output,
     } | ports
-    if sensor is not estimator:
-        ports["p_B_est"] = sensor.p_hat_output
+    if sensor is not estimator:  # what the controller read (under true-state sensing: the truth, not logged twice)
+        ports |= {"zeta_est": sensor.zeta_output, "p_B_est": sensor.p_hat_output}
     loggers = add_loggers(builder, ports, sc.log_period)
     if extra_ports is not None:
         loggers.update(add_loggers(builder, extra_ports(builder, plant, scene_graph, hand, grasp), sc.log_period))
@@ -206,12 +205,13 @@ def collect_log(ts: TrackingSystem, root) -> dict:
     m = len(ts.hand.objects)
     p_B = q[ts.hand.object_q].T.reshape(n_t, m, 3)
     p_B_est = L["p_B_est"].T.reshape(n_t, m, 3) if "p_B_est" in L else p_B
+    zeta = ts.estimator.zeta_of(state).T
     return (
         extra
         | {
             "t": t,
-            "zeta": ts.estimator.zeta_of(state).T,  # the truth, whatever the controller senses
-            "zeta_est": L["zeta_est"].T,  # what the controller read (= zeta under true-state sensing)
+            "zeta": zeta,  # the truth, whatever the controller senses
+            "zeta_est": L["zeta_est"].T if "zeta_est" in L else zeta,  # what the controller read
             "zeta_d": L["zeta_desired"][:I_M].T,
             "p_B": p_B,  # x, y, phi per object
             "p_B_est": p_B_est,
