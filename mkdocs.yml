@@ -111,4 +111,5 @@ nav:
       - decisions/dask-cells.md
       - decisions/input-limits.md
       - decisions/workspace-check.md
+      - decisions/zeta-sensing.md
   - Performance: performance.md

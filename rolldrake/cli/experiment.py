@@ -27,6 +27,13 @@ def register(sub) -> None:
         help="simulate a grasp that fails Condition 1 or 3, or moves the workspace check refuses (a joint limit, "
         "a contact running off its pad, a near-singular or unreachable finger posture)",
     )
+    p.add_argument(
+        "--sensing",
+        choices=("state", "joints", "camera"),
+        help="what eq. 28 reads zeta from: the simulator's true state, or the finger joints alone "
+        "(rolling integrated from the starting grasp), or the joints corrected by a camera's frames (the "
+        "scenario's camera); default: the scenario's (state)",
+    )
     p.add_argument("--out", default="out/experiment", help="output directory (default: out/experiment)")
     p.add_argument("--meshcat", action="store_true", help="keep the Meshcat server open after the run")
     p.set_defaults(func=cmd_experiment)
@@ -50,6 +57,8 @@ def cmd_experiment(args) -> int:
         sc = load_experiment(args.scenario, args.contact)
         if args.feed_forward:
             sc.eq28.feed_forward = True
+        if args.sensing:
+            sc.sensing = args.sensing
         if args.duration is not None:
             check_flag("--duration", "duration", args.duration)
             sc.duration = args.duration
