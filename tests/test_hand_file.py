@@ -12,7 +12,7 @@ from pydrake.systems.framework import DiagramBuilder
 from rolldrake.analysis.grasp import load_grasp
 from rolldrake.cli import main
 from rolldrake.simulation.plant.hand_file import hand_sdf
-from rolldrake.simulation.runs.builders import add_plant_with_hand_and_objects
+from rolldrake.simulation.runs.builders import add_plant_with_hand_and_objects, generated_designs
 from rolldrake.simulation.scenario import Scenario
 
 CASES = [("models/grasps/fig3c.yaml", 2), ("models/grasps/fig3c.yaml", 3), ("models/grasps/disc3.yaml", 2)]
@@ -40,8 +40,9 @@ def test_exported_hand_is_the_generated_plant(tmp_path, grasp_path, joints):
 
 @pytest.mark.parametrize("joints", [2, 3])
 def test_mirrored_fingers_round_trip(tmp_path, monkeypatch, joints):
-    """Fingers whose chain leaves the pad at its far end (none of the shipped grasps gets one)."""
+    """Fingers whose distal joint sits under the pad's far end, every finger mirrored."""
     from rolldrake.simulation.plant import generated_hand as gh
+    from rolldrake.simulation.plant.hand_design import finger_design
 
     grasp_path = "models/grasps/disc3.yaml"
     design = gh.design_hand
@@ -51,11 +52,16 @@ def test_mirrored_fingers_round_trip(tmp_path, monkeypatch, joints):
         for d, fc in zip(design(grasp, gen, *a, **k), grasp.finger_contacts):
             ob = grasp.objects[fc.object]
             P = ob.position + ob.radius * fc.direction
-            out.append(gh.finger_design(d.name, P, -fc.direction, d.length, d.pad_length, joints, 60.0, True))
+            near = d.contact if not d.mirror else d.pad_length - d.contact
+            dev = [0.3] * (joints - 1)  # rad from the contact normal
+            far = d.pad_length - near
+            out.append(finger_design(d.name, P, -fc.direction, d.lengths, dev, near, far, True, d.scale))
         return out
 
     monkeypatch.setattr(gh, "design_hand", mirrored)
-    designs = mirrored(load_grasp(grasp_path), _gen(joints))
+    sc = Scenario(grasp=grasp_path)
+    sc.generated_hand = _gen(joints)
+    designs = generated_designs(sc, load_grasp(grasp_path))  # through the patched design_hand
     assert all(d.mirror for d in designs)
     sdf = tmp_path / "hand.sdf"
     sdf.write_text(hand_sdf(designs, load_grasp(grasp_path), _gen(joints), Scenario().contact))
@@ -123,7 +129,8 @@ def _final_error(tmp_path, name, argv):
 
 
 def test_track_with_the_exported_hand_gives_the_generated_result(tmp_path):
-    """Final errors after 0.2 s of a 2 mm move agree within 2e-6 (measured: 5.8e-7). Not bit for bit:
+    """Final errors after 0.2 s of a 2 mm move agree within 6e-6 (measured with the designed hand of
+    docs/decisions/hand-design.md: 3.0e-6 in disc.x; 5.8e-7 with the earlier fixed shape). Not bit for bit:
     at t = 0 each pad touches its disc at distance 0, and sdformat's round-off (1e-16 m in the frames)
     decides whether f1 is in the first step's contact set. The exported hand's run is the generated
     hand's with the disc 1e-16 m higher (measured: to 3e-18), the other side of that knife edge."""
@@ -136,7 +143,7 @@ def test_track_with_the_exported_hand_gives_the_generated_result(tmp_path):
     up = _final_error(tmp_path, "up", ["--grasp", str(shifted), "--joints", "2"])
     assert gen.keys() == exp.keys() == up.keys()
     for k in gen:
-        assert abs(gen[k]) < 1e-5 and abs(gen[k] - exp[k]) < 2e-6, (k, gen[k], exp[k])
+        assert abs(gen[k]) < 1e-5 and abs(gen[k] - exp[k]) < 6e-6, (k, gen[k], exp[k])
         assert abs(up[k] - exp[k]) < 1e-12, (k, up[k], exp[k])
 
 

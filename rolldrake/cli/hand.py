@@ -24,10 +24,9 @@ def register(sub) -> None:
 def cmd_hand(args) -> int:
     from rolldrake.inputs.typed import field_name
     from rolldrake.simulation.outputs.hand_plot import save_hand_png
-    from rolldrake.simulation.plant.generated_hand import design_hand
     from rolldrake.simulation.plant.hand import HandError
     from rolldrake.simulation.plant.hand_file import hand_sdf
-    from rolldrake.simulation.runs.builders import load_run_grasp
+    from rolldrake.simulation.runs.builders import generated_designs, load_run_grasp
     from rolldrake.simulation.runs.output import write_atomic, write_text
     from rolldrake.simulation.scenario import Scenario, ScenarioError, check_flag
 
@@ -38,26 +37,30 @@ def cmd_hand(args) -> int:
         check_flag("--joints", "generated_hand.joints", args.joints)
         sc.generated_hand.joints = args.joints
     try:
-        grasp = load_run_grasp(sc, force=True)[0]  # planar, Condition 2 (a hand for `track --force` too)
+        grasp, report = load_run_grasp(sc, force=True)  # planar, Condition 2 (a hand for `track --force` too)
     except GraspError as e:
         raise ScenarioError(f"{field_name(sc, 'grasp')}: {e}") from None
     gen = sc.generated_hand
+    designs = generated_designs(sc, grasp, report)  # no moves: the default envelope
     try:
-        designs = design_hand(grasp, gen)
         text = hand_sdf(
             designs,
             grasp,
             gen,
             sc.contact,
             note=f"The hand `rolldrake track --grasp {args.grasp} --joints {gen.joints}` generates, written by "
-            f"`rolldrake hand {args.grasp} --joints {gen.joints}`: {len(designs)} fingers of {gen.joints} joints, "
-            f"links {gen.link_ratio:g} and pads {gen.pad_ratio:g} x the radius, {gen.link_mass:g} kg each; the "
-            "nominal posture is the middle of the joint limits.",
+            f"`rolldrake hand {args.grasp} --joints {gen.joints}`: {len(designs)} fingers of {gen.joints} joints "
+            f"designed for every zeta component moving by +-{gen.envelope_position:g} m / +-{gen.envelope_angle:g} "
+            f"rad (docs/decisions/hand-design.md), {gen.link_mass:g} kg a link; the nominal posture is the middle "
+            "of the joint limits.",
         )
     except HandError as e:
         raise ScenarioError(f"{args.grasp}: generated_hand: {e}") from None
     out = Path(args.out)
-    title = f"{grasp.source}: {gen.joints}-joint fingers at the nominal posture (x: finger contacts)"
+    title = (
+        f"{Path(grasp.source).name}: {gen.joints}-joint fingers designed for zeta +-{gen.envelope_position * 1e3:g} "
+        f"mm / +-{gen.envelope_angle * 1e3:g} mrad\n(nominal posture; x: finger contacts)"
+    )
     with writing(args.out):
         out.mkdir(parents=True, exist_ok=True)
         write_text(out / "hand.sdf", text)

@@ -8,7 +8,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Circle, Polygon  # noqa: E402
 
-from rolldrake.simulation.plant.generated_hand import LINK_COLOR, PAD_COLOR, PAD_DEPTH, PAD_WIDTH  # noqa: E402
+from rolldrake.simulation.plant.hand_design import LINK_COLOR, PAD_COLOR  # noqa: E402
 
 DISC_COLOR = "#9ecae1"
 
@@ -23,23 +23,23 @@ def _rect(a, b, w, side=0.0) -> np.ndarray:
 
 
 def draw_hand(grasp, designs, title: str = ""):
-    """The figure (matplotlib) of `designs` (generated_hand.design_hand) holding `grasp`."""
+    """The figure (matplotlib) of `designs` (hand_design.design_hand) holding `grasp`."""
     fig, ax = plt.subplots(figsize=(7, 6))
     for o in grasp.objects:
         ax.add_patch(Circle(o.position, o.radius, facecolor=DISC_COLOR, edgecolor="k", lw=1, zorder=1))
         ax.text(*o.position, o.name, ha="center", va="center", fontsize=9, zorder=5)
     for d, fc in zip(designs, grasp.finger_contacts):
-        L = d.length
         pts = list(d.o)
         for k in range(len(d.o) - 1):  # proximal links, joint to joint
-            ax.add_patch(Polygon(_rect(d.o[k], d.o[k + 1], 0.12 * L), facecolor=LINK_COLOR, edgecolor="k", lw=0.6))
+            ax.add_patch(Polygon(_rect(d.o[k], d.o[k + 1], d.link_width), facecolor=LINK_COLOR, edgecolor="k", lw=0.6))
         e = np.array([np.cos(d.pad_angle), np.sin(d.pad_angle)])
+        n = np.array([-e[1], e[0]])  # the pad's normal, into the object
+        foot = d.o[-1] + max(d.stem - d.pad_depth, 1e-9) * n  # the stem: distal joint to the back of the pad
+        ax.add_patch(Polygon(_rect(d.o[-1], foot, d.link_width), facecolor=LINK_COLOR, edgecolor="k", lw=0.6))
         a, b = d.pad_origin, d.pad_origin + d.pad_length * e
-        ax.add_patch(Polygon(_rect(a, b, PAD_DEPTH * L, -1), facecolor="none", edgecolor=PAD_COLOR, lw=0.6, ls=":"))
-        ax.add_patch(Polygon(_rect(a, b, PAD_WIDTH * L, -1), facecolor=PAD_COLOR, edgecolor="k", lw=0.6, zorder=2))
-        if len(d.o) > 1:  # the last proximal link ends at the distal joint
-            ax.plot(*np.array([d.o[-2], d.o[-1]]).T, color="k", lw=0.4)
-        ax.plot(*np.array(pts).T, "o", ms=4, mfc="w", mec="k", zorder=4)
+        ax.add_patch(Polygon(_rect(a, b, d.pad_depth, -1), facecolor="none", edgecolor=PAD_COLOR, lw=0.6, ls=":"))
+        ax.add_patch(Polygon(_rect(a, b, d.pad_width, -1), facecolor=PAD_COLOR, edgecolor="k", lw=0.6, zorder=2))
+        ax.plot(*np.array(pts).T, "o", ms=3, mfc="w", mec="k", zorder=4)
         ax.plot(*d.o[0], "s", ms=7, color="0.3", zorder=4)
         ob = grasp.objects[fc.object]
         P = ob.position + ob.radius * fc.direction

@@ -7,8 +7,8 @@ inertias, joint limits, pad geometry and proximity properties).
 Each finger is a nested model `hand::<finger>` whose first joint's parent is
 the world (a link `base` welded to it carries only the base's visual); link
 k's pose at zero joint angles is written relative to link k-1 (the joint at
-link k-1's tip), the mirrored pad's joint sits at the pad's far end turned
-by pi. The nominal posture is the middle of the joint limits
+link k-1's tip); the distal joint sits at the stem's foot behind the
+contact (`generated_hand.distal_joint_pose`). The nominal posture is the middle of the joint limits
 (docs/decisions/hands-and-physical-numbers.md), nominal +- LIMIT_SPAN as in
 the generated hand (SDF 1.9 has no default joint angle; a run starts from
 the pad-tangent posture nearest the nominal one, `initial.py`). Only
@@ -22,18 +22,9 @@ import numpy as np
 from pydrake.multibody.tree import SpatialInertia
 
 from rolldrake.analysis.grasp import Grasp
-from rolldrake.simulation.plant.generated_hand import (
-    LIMIT_SPAN,
-    LINK_COLOR,
-    LINK_WIDTH,
-    PAD_COLOR,
-    PAD_DEPTH,
-    PAD_WIDTH,
-    FingerDesign,
-    GeneratedHand,
-)
-from rolldrake.simulation.plant.hand import HandError
-from rolldrake.simulation.plant.objects import ContactParameters, combined_friction, object_friction, pad_friction_for
+from rolldrake.simulation.plant.generated_hand import distal_joint_pose, link_geometry, pad_friction, stem_geometry
+from rolldrake.simulation.plant.hand_design import LIMIT_SPAN, LINK_COLOR, PAD_COLOR, FingerDesign, GeneratedHand
+from rolldrake.simulation.plant.objects import ContactParameters, object_friction
 
 
 def num(x: float) -> str:
@@ -84,34 +75,37 @@ def _proximity(contact: ContactParameters, mu: float) -> list[str]:
 
 def finger_sdf(d: FingerDesign, mu_pad: float, gen: GeneratedHand, contact: ContactParameters) -> list[str]:
     """The nested model of one finger (lines, unindented)."""
-    s, L = len(d.q), d.length
-    depth = 0.2 * L
+    s, depth = len(d.q), d.thickness
     lines = [
         f'<model name="{d.name}">',
         '  <link name="base">',  # welded to the world: the generated hand's base cylinder (visual only)
         f"    {_pose(d.o[0][0], d.o[0][1])}",
         '    <visual name="base_visual">',
-        f"      <geometry><cylinder><radius>{num(0.12 * L)}</radius><length>{num(0.3 * L)}</length></cylinder>"
-        "</geometry>",
+        f"      <geometry><cylinder><radius>{num(1.5 * d.link_width)}</radius><length>{num(1.5 * depth)}</length>"
+        "</cylinder></geometry>",
         f"      {_color([0.3, 0.3, 0.3, 1.0])}",
         "    </visual>",
         "  </link>",
         '  <joint name="base_weld" type="fixed"><parent>world</parent><child>base</child></joint>',
     ]
+    J = distal_joint_pose(d)  # the distal joint's frame in the pad frame
+    J_xy, J_yaw = J.translation()[:2], np.arctan2(J.rotation().matrix()[1, 0], J.rotation().matrix()[0, 0])
     for k in range(s):
         distal = k == s - 1
-        Lk = d.pad_length if distal else L
-        w = PAD_WIDTH * L if distal else LINK_WIDTH * L
-        centre = (Lk / 2, -w / 2 if distal else 0.0)
+        Lk, w, centre_X = link_geometry(d, k)
+        centre = tuple(centre_X.translation()[:2])
         body = [f'<link name="link{k + 1}">']
         if k == 0:  # joint 1 at the base frame, at zero joint angle
             body.append("  " + _pose(d.o[0][0], d.o[0][1], d.a[0] - d.q[0]))
-        elif distal and d.mirror:  # the joint frame is the pad's far end turned by pi
-            body.append("  " + _pose(L + Lk, 0.0, -np.pi, relative_to=f"link{k}"))
+        elif distal:  # the pad frame is the joint frame (at link k's tip) times the inverse of J
+            Ji = J.inverse()
+            yaw = np.arctan2(Ji.rotation().matrix()[1, 0], Ji.rotation().matrix()[0, 0])
+            t = Ji.translation()
+            body.append("  " + _pose(d.lengths[k - 1] + t[0], t[1], yaw, relative_to=f"link{k}"))
         else:
-            body.append("  " + _pose(L, 0.0, 0.0, relative_to=f"link{k}"))
+            body.append("  " + _pose(d.lengths[k - 1], 0.0, 0.0, relative_to=f"link{k}"))
         body += ["  " + line for line in _inertial(gen.link_mass, (Lk, w, depth), centre)]
-        name, vis = ("pad_visual", (Lk, w, 1.5 * depth)) if distal else (f"link{k + 1}_visual", (L, w, depth))
+        name, vis = ("pad_visual", (Lk, w, 1.5 * depth)) if distal else (f"link{k + 1}_visual", (Lk, w, depth))
         body += [
             f'  <visual name="{name}">',
             f"    {_pose(*centre)}",
@@ -120,15 +114,21 @@ def finger_sdf(d: FingerDesign, mu_pad: float, gen: GeneratedHand, contact: Cont
             "  </visual>",
         ]
         if distal:
+            (sw, sl), X_stem = stem_geometry(d)
             body += [
+                '  <visual name="stem_visual">',
+                f"    {_pose(*X_stem.translation()[:2])}",
+                f"    {_box((sw, sl, depth))}",
+                f"    {_color(LINK_COLOR)}",
+                "  </visual>",
                 '  <collision name="pad">',
-                f"    {_pose(Lk / 2, -PAD_DEPTH * L / 2)}",
-                f"    {_box((Lk, PAD_DEPTH * L, 1.5 * depth))}",
+                f"    {_pose(Lk / 2, -d.pad_depth / 2)}",
+                f"    {_box((Lk, d.pad_depth, 1.5 * depth))}",
                 *("    " + line for line in _proximity(contact, mu_pad)),
                 "  </collision>",
             ]
         body.append("</link>")
-        joint_pose = [f"  {_pose(Lk, 0.0, np.pi)}"] if distal and d.mirror else []
+        joint_pose = [f"  {_pose(J_xy[0], J_xy[1], J_yaw)}"] if distal else []
         lo, hi = d.q[k] - LIMIT_SPAN, d.q[k] + LIMIT_SPAN
         body += [
             f'<joint name="j{k + 1}" type="revolute">',
@@ -152,12 +152,7 @@ def hand_sdf(
     mu_o = object_friction(grasp)
     body = []
     for d, fc in zip(designs, grasp.finger_contacts):
-        mu_pad = pad_friction_for(fc.friction, mu_o)
-        if not (mu_pad > 0 and np.isclose(combined_friction(mu_pad, mu_o), fc.friction)):
-            raise HandError(
-                f"finger {d.name}: friction {fc.friction} cannot be reached with objects of friction {mu_o} (needs < "
-                f"{2 * mu_o:g})"
-            )
+        mu_pad = pad_friction(d, fc, mu_o)
         body += ["    " + line for line in finger_sdf(d, mu_pad, gen, contact)]
     comment = " ".join(note.replace("--", "-").split())
     head = ['<?xml version="1.0"?>']

@@ -19,7 +19,7 @@ from rolldrake.analysis.grasp import Grasp, load_grasp
 from rolldrake.analysis.report import Report, analyze
 from rolldrake.inputs.paths import resolve
 from rolldrake.inputs.typed import field_name
-from rolldrake.simulation.plant.generated_hand import add_generated_hand
+from rolldrake.simulation.plant.generated_hand import add_generated_hand, design_for
 from rolldrake.simulation.plant.hand import Hand, HandError, describe_hand
 from rolldrake.simulation.plant.objects import add_discs, combined_friction, object_friction
 from rolldrake.simulation.runs.base import add_plant, make_parser
@@ -56,9 +56,23 @@ def load_run_grasp(sc: Scenario, force: bool = False) -> tuple[Grasp, Report]:
     return grasp, report
 
 
-def add_plant_with_hand_and_objects(builder, sc: Scenario, grasp: Grasp, customize=None):
+def generated_designs(sc: Scenario, grasp: Grasp, report: Report | None = None):
+    """The hand designed for the scenario's grasp and motion (`generated_hand.design_for`); ScenarioError if none."""
+    report = report or analyze(grasp)
+    zeta = report.motion.zeta
+    zeta_nominal = report.motion.E_B @ np.concatenate([np.r_[o.position, 0.0] for o in grasp.objects])
+    try:
+        return design_for(
+            grasp, sc.generated_hand, zeta, zeta_nominal, sc.moves, sc.duration, dict(sc.initial_error) or None
+        )
+    except HandError as e:
+        raise ScenarioError(f"{sc.source}: generated_hand: {e}") from None
+
+
+def add_plant_with_hand_and_objects(builder, sc: Scenario, grasp: Grasp, customize=None, report=None):
     """MultibodyPlant and SceneGraph with the discs (built from the grasp) and
-    the hand: the scenario's SDF file, or one generated for the grasp;
+    the hand: the scenario's SDF file, or one designed for the grasp and the
+    scenario's motion (`generated_designs`; report: the grasp's analysis, when at hand);
     `customize(plant)` may add to it before it is finalized (a table, PD
     gains). Returns (plant, scene_graph, hand); checks that the hand's pads
     give the grasp's friction coefficients."""
@@ -73,8 +87,9 @@ def add_plant_with_hand_and_objects(builder, sc: Scenario, grasp: Grasp, customi
                 f"{field_name(sc, 'hand')}: {' '.join(str(e).split()).removeprefix('error: ')}"
             ) from None
     else:
+        designs = generated_designs(sc, grasp, report)
         try:
-            add_generated_hand(plant, grasp, sc.generated_hand, sc.contact)
+            add_generated_hand(plant, grasp, designs, sc.generated_hand, sc.contact)
         except HandError as e:
             raise ScenarioError(f"{sc.source}: generated_hand: {e}") from None
     if customize is not None:

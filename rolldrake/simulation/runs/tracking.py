@@ -106,7 +106,7 @@ def build_zeta_run(
     zeta = report.motion.zeta
     check_zeta_names(sc, zeta)
     builder = DiagramBuilder()
-    plant, scene_graph, hand = add_plant_with_hand_and_objects(builder, sc, grasp, customize=customize)
+    plant, scene_graph, hand = add_plant_with_hand_and_objects(builder, sc, grasp, customize=customize, report=report)
     zeta_nominal = report.motion.E_B @ np.concatenate([np.r_[o.position, 0.0] for o in grasp.objects])
     estimator = add_estimator(builder, plant, hand, grasp, zeta)
     desired = add_desired_trajectory(builder, zeta_nominal, zeta, sc.moves, sc.duration)

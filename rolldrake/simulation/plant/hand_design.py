@@ -1,0 +1,512 @@
+"""Hand design by optimisation: for a planar grasp and `joints` joints per
+finger, each finger's base, link lengths, pad (its length and where the
+contact sits on it) and nominal posture, chosen jointly for all fingers
+(docs/decisions/hand-design.md).
+
+A candidate finger is built backwards from its contact P (n: the pad's
+outward normal, pointing into the object; e: the pad's direction, the
+tangent). The distal link is a short pad on the tangent plus a thin stem
+along the contact normal: the distal joint sits `stem` behind the contact
+(a T-shaped fingertip), the pad reaches the contact's travel along it plus
+`pad_margin` on either side. The proximal links, all of one length l, run
+back from the distal joint, link k turned by dev_k from -n. The candidates
+are every l in `link_lengths`, every stem in `stem_lengths`, every dev in
+`approach_deg` for the last two proximal links (earlier ones continue the
+third-from-last's direction).
+
+Over the motion samples (objects at p_B(t), each finger's posture q(t)
+from `workspace.finger_path`) a candidate is scored by the worst of these
+ratios, each 1 at its requirement:
+
+- clearance: least gap between any link (capsules of the links' widths; the
+  pad as the capsule round its collision box) and any object (the pad not
+  with its own object), any link of the same finger not joined to it, or
+  any link of another finger, over `clearance` x the smallest radius;
+- conditioning: sigma_min(J_F) / reach over `min_sigma` (J_F of eq. 22,
+  the 2 x s Jacobian of the contact point on the distal link; the reach is
+  the summed distances joint to joint to the contact point, as the
+  workspace check measures it, `workspace.singularity`);
+- joint limits: (LIMIT_SPAN - max |q - q_nominal|) / (LIMIT_SPAN / 2) (the
+  limits are q_nominal +- LIMIT_SPAN; 1 when a joint travels half of it);
+- pad: the pad sized to the travel, or (a given hand checked over another
+  motion) the contact's least distance from the pad's ends over `pad_margin`.
+
+The hand's score is the worst finger's (its own ratios and its clearance to
+the others). Search: greedy (fingers in order of fewest feasible
+candidates, each taking its best candidate given those already placed),
+then coordinate ascent (each finger in turn re-takes its best candidate
+given all the others) until no finger changes, from two orders. A hand with
+score >= 1 is accepted; otherwise HandError names the worst finger and what
+binds it.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from types import SimpleNamespace
+
+import numpy as np
+
+from rolldrake.analysis.grasp import Grasp
+from rolldrake.simulation.plant.geometry import unit
+from rolldrake.simulation.plant.hand import HandError, PlanarFinger
+
+#: Widths as fractions of the radius of the finger's object (`FingerDesign.scale`):
+#: the links, the pad's visual strip, the pad's collision box behind its
+#: surface (a disc presses in by millimetres under SAP; a thin box could be
+#: passed through), the bodies' thickness along z.
+LINK_WIDTH, PAD_WIDTH, PAD_DEPTH, THICKNESS = 0.08, 0.08, 0.15, 0.2
+#: Joint limits: nominal +- this [rad].
+LIMIT_SPAN = np.pi / 2
+LINK_COLOR = [0.55, 0.55, 0.6, 1.0]
+PAD_COLOR = [0.85, 0.45, 0.1, 1.0]
+
+
+@dataclass
+class GeneratedHand:
+    """Scenario field `generated_hand`: the hand designed when no hand file is given."""
+
+    joints: int = 2
+    link_mass: float = 0.01  # kg per link (Section VIII-B)
+    clearance: float = 0.05  # least gap over the motion, as a fraction of the smallest radius
+    # candidate proximal link lengths, fractions of the radius of the finger's object
+    link_lengths: list[float] = field(default_factory=lambda: [0.6, 1.0, 1.5])
+    # candidate distances of the distal joint behind the contact, fractions of the radius
+    stem_lengths: list[float] = field(default_factory=lambda: [0.4, 0.7])
+    # candidate directions of each proximal link from the contact normal [deg]
+    approach_deg: list[float] = field(default_factory=lambda: [-60.0, 60.0, -30.0, 30.0, 0.0])
+    # the pad reaches this fraction of the radius beyond the contact's travel along it, on each side
+    pad_margin: float = 0.15
+    min_sigma: float = 0.05  # least sigma_min(J_F) / reach over the motion (workspace.singularity's measure)
+    # the motion designed for when the scenario has no moves: every zeta component +- these
+    envelope_position: float = 0.002  # m
+    envelope_angle: float = 0.02  # rad
+
+
+@dataclass(frozen=True)
+class FingerDesign:
+    """One designed finger at its nominal posture: joint origins o (s x 2),
+    the angle of each joint's moving frame a (s), nominal joint angles q,
+    proximal link lengths (s - 1), the stem (the distal joint that far behind
+    the contact), the pad (distal frame at pad_origin, angle pad_angle; the
+    pad from x = 0 to pad_length, the contact at x = contact), and the scale
+    (radius of the finger's object) that sets the widths."""
+
+    name: str
+    o: np.ndarray
+    a: np.ndarray
+    q: np.ndarray
+    lengths: np.ndarray
+    stem: float
+    pad_length: float
+    contact: float
+    pad_origin: np.ndarray
+    pad_angle: float
+    scale: float
+
+    @property
+    def link_width(self) -> float:
+        return LINK_WIDTH * self.scale
+
+    @property
+    def pad_width(self) -> float:
+        return PAD_WIDTH * self.scale
+
+    @property
+    def pad_depth(self) -> float:
+        return PAD_DEPTH * self.scale
+
+    @property
+    def thickness(self) -> float:
+        return THICKNESS * self.scale
+
+    def planar_finger(self) -> PlanarFinger:
+        """The finger's kinematics as `hand.describe_finger` reads it from the plant."""
+        s = len(self.q)
+        links = [np.array([length, 0.0, 0.0]) for length in self.lengths]
+        # the distal joint's frame: at (contact, -stem) in the pad frame, x along the stem towards the pad
+        links.append(np.array([self.stem, self.contact, -np.pi / 2]))
+        return PlanarFinger(
+            name=self.name,
+            joints=tuple(f"j{k + 1}" for k in range(s)),
+            q=np.arange(s),
+            v=np.arange(s),
+            base=np.array([*self.o[0], self.a[0] - self.q[0]]),
+            links=np.array(links),
+            distal=None,
+            pad=(0.0, self.pad_length),
+            q_lower=self.q - LIMIT_SPAN,
+            q_upper=self.q + LIMIT_SPAN,
+        )
+
+    def capsules(self, o=None, pad=None) -> np.ndarray:
+        """(s + 1, 2, 2) ends of each link's capsule (the proximal links, the
+        stem, the pad's along the middle of its collision box) at joint
+        origins o and distal frame pad = (x, y, angle) (the nominal posture
+        when not given); half widths in `half_widths`."""
+        o = self.o if o is None else o
+        pad = np.array([*self.pad_origin, self.pad_angle]) if pad is None else pad
+        return capsule_ends(o, pad, self.contact, self.stem, self.pad_length, self.pad_depth)
+
+    def half_widths(self) -> np.ndarray:
+        s = len(self.q)
+        return np.array([0.5 * self.link_width] * s + [0.5 * self.pad_depth])
+
+    def bodies(self) -> np.ndarray:
+        """The link each capsule belongs to (the stem and the pad are the distal link)."""
+        s = len(self.q)
+        return np.array([*range(s), s - 1])
+
+
+def capsule_ends(o, pad, contact, stem, pad_length, pad_depth) -> np.ndarray:
+    """Capsule ends (..., s + 1, 2, 2) from joint origins o (..., s, 2) and distal frames pad (..., 3)."""
+    e = np.stack([np.cos(pad[..., 2]), np.sin(pad[..., 2])], -1)
+    n = np.stack([-e[..., 1], e[..., 0]], -1)  # the pad's +y, into the object
+    a = pad[..., :2] - 0.5 * pad_depth * n
+    pad_caps = np.stack([a, a + pad_length * e], -2)[..., None, :, :]
+    joint = o[..., -1, :]
+    stem_end = joint + max(stem - pad_depth, 0.0) * n  # up to the back of the pad's box
+    stem_caps = np.stack([joint, stem_end], -2)[..., None, :, :]
+    links = np.stack([o[..., :-1, :], o[..., 1:, :]], -2)
+    return np.concatenate([links, stem_caps, pad_caps], -3)
+
+
+def point_seg(p, a, b):
+    """Distance of points p from segments a-b (broadcast over leading axes)."""
+    ab = b - a
+    t = np.clip(np.sum((p - a) * ab, -1) / np.maximum(np.sum(ab * ab, -1), 1e-300), 0.0, 1.0)
+    return np.linalg.norm(p - a - t[..., None] * ab, axis=-1)
+
+
+def seg_seg(a, b, c, d):
+    """Distance between segments a-b and c-d (broadcast; 0 where they cross)."""
+
+    def cross(u, v):
+        return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+    d1, d2 = cross(b - a, c - a), cross(b - a, d - a)
+    d3, d4 = cross(d - c, a - c), cross(d - c, b - c)
+    ends = np.minimum(np.minimum(point_seg(a, c, d), point_seg(b, c, d)), np.minimum(point_seg(c, a, b), point_seg(d, a, b)))
+    return np.where((d1 * d2 < 0) & (d3 * d4 < 0), 0.0, ends)
+
+
+def wrap(x):
+    return (np.asarray(x) + np.pi) % (2 * np.pi) - np.pi
+
+
+def finger_design(name, P, n, lengths, deviations, stem, below, above, scale) -> FingerDesign:
+    """The finger whose pad touches P (outward pad normal n, into the object),
+    reaching `below` and `above` from P along the pad, the distal joint
+    `stem` behind P; proximal link k of length lengths[k] at deviations[k]
+    [rad] from n (0: pointing at the object)."""
+    n = np.asarray(n, float)
+    e = np.array([n[1], -n[0]])  # pad direction: its +y is n
+    psi = float(np.arctan2(e[1], e[0]))
+    s = len(lengths) + 1
+    o, a = np.empty((s, 2)), np.empty(s)
+    o[-1] = P - stem * n
+    alpha = float(np.arctan2(n[1], n[0]))
+    a[-1] = alpha  # the distal joint's frame points along the stem, at the object
+    for k in range(s - 2, -1, -1):
+        a[k] = alpha + deviations[k]
+        o[k] = o[k + 1] - lengths[k] * unit(a[k])
+    q = np.zeros(s)
+    q[1:] = wrap(a[1:] - a[:-1])
+    a = a[0] + np.concatenate([[0.0], np.cumsum(q[1:])])
+    return FingerDesign(name, o, a, q, np.asarray(lengths, float), stem, below + above, below, P - below * e, psi, scale)
+
+
+def bent_finger(name, P, n, length, pad_length, joints, bend, mirror):
+    """The fixed shape the shipped hand files were made with (scripts/hand_fig3c_poses.py,
+    scripts/hand_sec9_poses.py, and the generated hands before hand-design.md):
+    links of one length, the distal joint at an end of the pad (its far end
+    when mirror) whose middle touches P, each joint after the first bending by
+    bend / (joints - 1) [deg] behind the pad. (name, o, a, q) only."""
+    e = np.array([n[1], -n[0]])
+    psi = np.arctan2(e[1], e[0])
+    pad_origin = P - 0.5 * pad_length * e
+    o, a, q = np.empty((joints, 2)), np.empty(joints), np.zeros(joints)
+    beta = np.radians(bend) / (joints - 1)
+    o[-1] = pad_origin + (pad_length * e if mirror else 0.0)
+    a[-1] = psi + (np.pi if mirror else 0.0)
+    for k in range(joints - 1, 0, -1):
+        q[k] = beta if mirror else -beta
+        a[k - 1] = a[k] - q[k]
+        o[k - 1] = o[k] - length * unit(a[k - 1])
+    return SimpleNamespace(name=name, o=o, a=a, q=q)
+
+
+def contact_jacobian(o: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """J_F (eq. 22): d(contact point)/dq, 2 x s, for joint origins o (..., s, 2) and contact points P (..., 2)."""
+    r = P[..., None, :] - o
+    return np.stack([-r[..., 1], r[..., 0]], -2)
+
+
+def sigma_min(J: np.ndarray) -> np.ndarray:
+    """Least singular value of 2 x s matrices (...)."""
+    A = J @ np.swapaxes(J, -1, -2)
+    tr, det = A[..., 0, 0] + A[..., 1, 1], A[..., 0, 0] * A[..., 1, 1] - A[..., 0, 1] ** 2
+    return np.sqrt(np.maximum(0.5 * tr - np.sqrt(np.maximum(0.25 * tr**2 - det, 0.0)), 0.0))
+
+
+# ---- scoring over the motion
+
+
+@dataclass
+class Motion:
+    """The motion a hand is designed for: the objects' poses p_B at K samples
+    (K x 3m, the first the run's start) and `path(finger, grasp, j, p_B, q0)`
+    giving finger j's posture at every sample (K x s, NaN rows where it
+    cannot follow: `workspace.finger_path`)."""
+
+    p_B: np.ndarray
+    path: object = None
+
+    def postures(self, d: FingerDesign, grasp: Grasp, j: int) -> np.ndarray:
+        if self.path is None:
+            return d.q[None, :]
+        return np.asarray(self.path(d.planar_finger(), grasp, j, self.p_B, d.q))
+
+
+@dataclass
+class Candidate:
+    design: FingerDesign
+    caps: np.ndarray  # K x (s + 1) x 2 x 2 capsule ends over the motion
+    hw: np.ndarray  # their half widths
+    terms: dict  # ratio of each requirement (1 = just met): what -> (ratio, detail)
+
+    @property
+    def score(self) -> float:
+        return min(v[0] for v in self.terms.values())
+
+
+def evaluate(d: FingerDesign, grasp: Grasp, j: int, motion: Motion, gen: GeneratedHand, margin: float, resize=True):
+    """The candidate's own terms over the motion (objects, its own links,
+    J_F, joint limits, the contact's travel along the pad); None when no
+    posture follows the motion. With resize the pad is sized to the travel
+    (the pad margin beyond it either side); without, the pad is kept and the
+    contact's distance from its ends is a term."""
+    q = motion.postures(d, grasp, j)
+    if np.isnan(q).any():
+        return None
+    f = d.planar_finger()
+    K, s = q.shape
+    o, T = np.empty((K, s, 2)), np.empty((K, 3))
+    for k in range(K):
+        o[k], T[k] = f.chain(q[k])
+    fc = grasp.finger_contacts[j]
+    ob = grasp.objects[fc.object]
+    centres = motion.p_B.reshape(len(motion.p_B), -1, 3)[:, :, :2]
+    e = np.stack([np.cos(T[:, 2]), np.sin(T[:, 2])], -1)
+    nrm = np.stack([-e[:, 1], e[:, 0]], -1)
+    P = centres[:, fc.object] - ob.radius * nrm  # the contact: where the pad line touches the disc
+    along = np.sum((P - T[:, :2]) * e, -1) - d.contact  # the contact's travel from its place at the start
+    travel = (max(-along.min(), 0.0), max(along.max(), 0.0))
+    m = gen.pad_margin * d.scale
+    if resize:  # the pad: the travel plus the margin either side
+        d = _with_pad(d, travel[0] + m, travel[1] + m)
+        f = d.planar_finger()
+        for k in range(K):
+            o[k], T[k] = f.chain(q[k])
+        pad_ratio = 1.0
+    else:
+        pad_ratio = min(d.contact - travel[0], d.pad_length - d.contact - travel[1]) / m
+    caps = capsule_ends(o, T, d.contact, d.stem, d.pad_length, d.pad_depth)
+    hw, body = d.half_widths(), d.bodies()
+    terms = {}
+    gap, what = np.inf, ""
+    for i, other in enumerate(grasp.objects):
+        g = point_seg(centres[:, i, None, :], caps[..., 0, :], caps[..., 1, :]) - other.radius - hw  # K x caps
+        if i == fc.object:
+            g = g[:, :-1]
+        if g.size and g.min() < gap:
+            gap, what = float(g.min()), f"object {other.name}"
+    for a_ in range(len(body)):
+        for b_ in range(a_ + 1, len(body)):
+            if body[b_] - body[a_] >= 2:
+                g = seg_seg(caps[:, a_, 0], caps[:, a_, 1], caps[:, b_, 0], caps[:, b_, 1]) - hw[a_] - hw[b_]
+                if g.min() < gap:
+                    gap, what = float(g.min()), "its own links"
+    terms["clearance"] = (gap / margin, f"within {gap * 1e3:.2f} mm of {what}")
+    reach = np.linalg.norm(np.diff(np.concatenate([o, P[:, None, :]], 1), axis=1), axis=-1).sum(-1)
+    sig = sigma_min(contact_jacobian(o, P)) / reach
+    terms["J_F"] = (float(sig.min()) / gen.min_sigma, f"J_F nearly singular (sigma_min/reach = {sig.min():.3g})")
+    dq = np.abs(wrap(q - d.q)).max()
+    terms["limits"] = ((LIMIT_SPAN - dq) / (0.5 * LIMIT_SPAN), f"a joint travels {np.degrees(dq):.0f} deg")
+    terms["pad"] = (pad_ratio, f"the contact comes within {pad_ratio * m * 1e3:.2f} mm of the pad's end")
+    return Candidate(d, caps, hw, terms)
+
+
+def _with_pad(d: FingerDesign, below: float, above: float) -> FingerDesign:
+    """The design with its pad reaching `below` and `above` from the contact."""
+    e = unit(d.pad_angle)
+    P = d.pad_origin + d.contact * e
+    return FingerDesign(
+        d.name, d.o, d.a, d.q, d.lengths, d.stem, below + above, below, P - below * e, d.pad_angle, d.scale
+    )
+
+
+def pair_gap(cands: list[Candidate], other: Candidate) -> np.ndarray:
+    """Least gap over the motion between each of `cands` and `other`."""
+    A = np.stack([c.caps for c in cands])[:, :, :, None]  # C x K x caps x 1 x 2 x 2
+    B = other.caps[None, :, None]  # 1 x K x 1 x caps x 2 x 2
+    g = seg_seg(A[..., 0, :], A[..., 1, :], B[..., 0, :], B[..., 1, :])
+    hw = np.stack([c.hw for c in cands])[:, None, :, None] + other.hw[None, None, None, :]
+    return (g - hw).reshape(len(cands), -1).min(axis=1)
+
+
+# ---- the search
+
+
+def candidates(grasp: Grasp, j: int, gen: GeneratedHand) -> list[FingerDesign]:
+    """Every candidate shape of finger j, in order of preference."""
+    fc = grasp.finger_contacts[j]
+    ob = grasp.objects[fc.object]
+    P, n, r = ob.position + ob.radius * fc.direction, -fc.direction, ob.radius
+    s = gen.joints
+    devs = np.radians(gen.approach_deg)
+    free = min(s - 1, 2)  # links whose direction is chosen; earlier ones continue the first of these
+    m = gen.pad_margin * r
+    out = []
+    for ratio, stem in itertools.product(gen.link_lengths, gen.stem_lengths):
+        for combo in itertools.product(devs, repeat=free):
+            dev = [combo[0]] * (s - 1 - free) + list(combo)
+            out.append(finger_design(fc.finger, P, n, [ratio * r] * (s - 1), dev, stem * r, m, m, r))
+    return out
+
+
+def quality(ratios) -> float:
+    """Tie-break between candidates of equal worst ratio: the mean log of the ratios (capped at 10)."""
+    return 1e-3 * float(np.mean(np.log(np.clip(ratios, 1e-6, 10.0))))
+
+
+def nominal_motion(grasp: Grasp) -> Motion:
+    return Motion(np.concatenate([np.r_[o.position, 0.0] for o in grasp.objects])[None, :])
+
+
+def search(cands: list[list[Candidate]], margin: float):
+    """Greedy placement (fingers with the fewest feasible candidates first),
+    then coordinate ascent, from two orders; (choice, per-finger score, pair)
+    of the best, pair(j, k, ck) the clearance ratios of j's candidates to
+    finger k's candidate ck."""
+    n = len(cands)
+    self_score = [np.array([c.score for c in cs]) for cs in cands]
+    tie = [np.array([quality([v[0] for v in c.terms.values()]) for c in cs]) for cs in cands]
+    cache: dict = {}
+
+    def pair(j, k, ck):
+        if (j, k, ck) not in cache:
+            cache[(j, k, ck)] = pair_gap(cands[j], cands[k][ck]) / margin
+        return cache[(j, k, ck)]
+
+    def local(j, choice):
+        v = self_score[j].copy()
+        for k, ck in choice.items():
+            if k != j:
+                v = np.minimum(v, pair(j, k, ck))
+        return v
+
+    best = None
+    for order in (sorted(range(n), key=lambda j: int(np.sum(self_score[j] >= 1.0))), list(range(n))):
+        choice: dict = {}
+        for j in order:
+            choice[j] = int(np.argmax(local(j, choice) + tie[j]))
+        for _ in range(10):
+            changed = False
+            for j in order:
+                v = local(j, choice) + tie[j]
+                b = int(np.argmax(v))
+                if v[b] > v[choice[j]] + 1e-12:
+                    choice[j], changed = b, True
+            if not changed:
+                break
+        scores = {j: float(local(j, choice)[choice[j]]) for j in range(n)}
+        if best is None or min(scores.values()) > min(best[1].values()):
+            best = (dict(choice), scores)
+        if min(scores.values()) >= 1.0:
+            break
+    return best[0], best[1], pair, local
+
+
+#: Stage 2 re-scores this many of each finger's best stage-1 candidates over the motion, then more.
+SHORTLISTS = (6, 24)
+
+
+def design_hand(grasp: Grasp, gen: GeneratedHand, motion: Motion | None = None) -> list[FingerDesign]:
+    """The hand for `grasp` and `motion` (the grasp's own poses when None).
+    Stage 1 scores every candidate at the grasp's own poses and searches
+    (`search`); stage 2 re-scores each finger's SHORTLISTS best candidates
+    (given stage 1's other fingers) over the motion and searches again,
+    longer lists when no hand is found. Raises HandError naming the finger
+    that cannot be placed and what blocks it."""
+    if gen.joints < 2:
+        raise HandError(
+            f"generated_hand.joints: a planar finger needs at least two joints (Section IX), got {gen.joints}"
+        )
+    margin = gen.clearance * min(o.radius for o in grasp.objects)
+    n = len(grasp.finger_contacts)
+    nominal = nominal_motion(grasp)
+    motion = motion or nominal
+    cands = [[evaluate(d, grasp, j, nominal, gen, margin) for d in candidates(grasp, j, gen)] for j in range(n)]
+    choice, scores, pair, local = search(cands, margin)
+    if len(motion.p_B) > 1:
+        ranked = [np.argsort(-local(j, choice), kind="stable") for j in range(n)]
+        scored: dict = {}
+        for size in SHORTLISTS:
+            picks = [[int(i) for i in ranked[j][:size]] for j in range(n)]
+            for j in range(n):
+                for i in picks[j]:
+                    if (j, i) not in scored:
+                        scored[(j, i)] = evaluate(cands[j][i].design, grasp, j, motion, gen, margin)
+            picks = [[i for i in picks[j] if scored[(j, i)] is not None] for j in range(n)]
+            empty = [j for j in range(n) if not picks[j]]
+            if empty:
+                if size == SHORTLISTS[-1]:
+                    raise HandError(
+                        f"finger {grasp.finger_contacts[empty[0]].finger}: no candidate finger can follow the motion"
+                    )
+                continue
+            sub = [[scored[(j, i)] for i in picks[j]] for j in range(n)]
+            choice, scores, pair, local = search(sub, margin)
+            if min(scores.values()) >= 1.0:
+                break
+        cands = sub
+    worst = min(scores, key=scores.get)
+    if scores[worst] < 1.0:
+        raise HandError(_why(grasp, gen, cands, choice, worst, margin, pair))
+    return [cands[j][choice[j]].design for j in range(n)]
+
+
+def hand_score(designs: list[FingerDesign], grasp: Grasp, gen: GeneratedHand, motion: Motion) -> float:
+    """The worst ratio of a designed hand over a motion (pads as they are); >= 1: it meets every requirement."""
+    margin = gen.clearance * min(o.radius for o in grasp.objects)
+    cands = [evaluate(d, grasp, j, motion, gen, margin, resize=False) for j, d in enumerate(designs)]
+    if any(c is None for c in cands):
+        return -np.inf
+    worst = min(c.score for c in cands)
+    for j in range(len(cands)):
+        for k in range(j + 1, len(cands)):
+            worst = min(worst, float(pair_gap([cands[j]], cands[k])[0]) / margin)
+    return worst
+
+
+def _why(grasp, gen, cands, choice, j, margin, pair) -> str:
+    """One line: what blocks finger j's best candidate."""
+    name = grasp.finger_contacts[j].finger
+    c = cands[j][choice[j]]
+    terms = dict(c.terms)
+    for k, ck in choice.items():
+        if k != j:
+            g = float(pair(j, k, ck)[choice[j]])
+            terms[f"finger {k}"] = (g, f"within {g * margin * 1e3:.2f} mm of finger {grasp.finger_contacts[k].finger}")
+    key = min(terms, key=lambda t: terms[t][0])
+    need = {
+        "J_F": f"sigma_min(J_F)/reach >= {gen.min_sigma:g}",
+        "limits": f"joints within {np.degrees(LIMIT_SPAN / 2):.0f} deg of nominal",
+        "pad": f"the contact {gen.pad_margin:g} x radius inside the pad's ends",
+    }.get(key, f"{margin * 1e3:.2f} mm clearance")
+    return (
+        f"finger {name}: no {gen.joints}-joint finger of the {len(cands[j])} candidates meets {need} over the "
+        f"motion; the best found is {terms[key][1]}"
+    )
