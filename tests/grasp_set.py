@@ -9,7 +9,14 @@ deg from where its disc touches another (a pad there would be inside the
 other disc), friction 0.5 to 0.9; every other grasp has a pair of contacts
 exactly 35 deg apart on one disc; 2 joints for even indices, 3 for odd.
 Kept only when the analysis says Conditions 1, 2 and 3 hold
-(`rolldrake.analysis.analyze`); otherwise redrawn from the same stream.
+(`rolldrake.analysis.analyze`), Condition 3 also with the friction the
+run's squeeze allows itself (`InternalForce.friction_margin` x mu: its QP
+keeps every contact inside that cone, and finds no internal force when
+only the full cone holds the objects), and the motion asked of it exists: each zeta
+component at +-ENVELOPE with the others held, the discs can be placed
+touching (`initial.object_poses`; a zeta component that is the x of a disc
+resting almost level against another cannot move 2 mm). Otherwise redrawn
+from the same stream (`grasp_set(..., rejected=[])` collects the reasons).
 """
 
 from __future__ import annotations
@@ -18,11 +25,16 @@ import numpy as np
 
 from rolldrake.analysis import analyze
 from rolldrake.analysis.grasp import grasp_from_dict
+from rolldrake.inputs.errors import InputError
+from rolldrake.simulation.plant.initial import object_poses
+from rolldrake.simulation.scenario import InternalForce
 
 SEED = 20261221
 SIZE = 40
 #: least angle between two finger contacts on one disc, and from a finger contact to an object contact [deg]
 MIN_SPACING, MIN_FROM_OBJECT = 35.0, 50.0
+#: the motion of the set: every zeta component by +- these (m for x and y, rad for phi)
+ENVELOPE = {"position": 0.002, "angle": 0.02}
 
 
 def _angle_gap(a, b) -> float:
@@ -113,8 +125,23 @@ def _round_touching(data):
     return data
 
 
-def grasp_set(size: int = SIZE, seed: int = SEED) -> list[tuple[str, dict, int]]:
-    """[(name, grasp data, joints)] of the set: valid planar grasps (Conditions 1-3)."""
+def _movable(grasp, rep) -> bool:
+    """Every zeta component can be moved by +-ENVELOPE with the discs touching."""
+    zeta = rep.motion.zeta
+    z0 = rep.motion.E_B @ np.concatenate([np.r_[o.position, 0.0] for o in grasp.objects])
+    for c, name in enumerate(zeta):
+        for sign in (1.0, -1.0):
+            target = z0.copy()
+            target[c] += sign * ENVELOPE["angle" if name.endswith(".phi") else "position"]
+            try:
+                object_poses(grasp, zeta, target)
+            except InputError:
+                return False
+    return True
+
+
+def grasp_set(size: int = SIZE, seed: int = SEED, rejected: list | None = None) -> list[tuple[str, dict, int]]:
+    """[(name, grasp data, joints)] of the set: valid planar grasps (Conditions 1-3) whose motion exists."""
     rng = np.random.default_rng(seed)
     out = []
     while len(out) < size:
@@ -124,17 +151,29 @@ def grasp_set(size: int = SIZE, seed: int = SEED) -> list[tuple[str, dict, int]]
             continue
         data = _round_touching(data)
         try:
-            rep = analyze(grasp_from_dict(data, source=f"set{index:02d}"))
-        except Exception:  # noqa: BLE001 - a drawn grasp the loader refuses is redrawn
-            continue
-        if rep.condition_1 and rep.condition_2 and rep.condition_3:
-            out.append((f"set{index:02d}", data, 2 if index % 2 == 0 else 3))
+            grasp = grasp_from_dict(data, source=f"set{index:02d}")
+            rep = analyze(grasp)
+        except InputError as e:  # a drawn grasp the loader refuses is redrawn
+            why = str(e)
+        else:
+            tight = dict(data, friction=data["friction"] * InternalForce().friction_margin)
+            if not (rep.condition_1 and rep.condition_2 and rep.condition_3):
+                why = "a condition fails"
+            elif not analyze(grasp_from_dict(tight, source="<margin>")).condition_3:
+                why = "Condition 3 fails with the squeeze's friction margin"
+            elif not _movable(grasp, rep):
+                why = "the envelope cannot be reached"
+            else:
+                out.append((f"set{index:02d}", data, 2 if index % 2 == 0 else 3))
+                continue
+        if rejected is not None:
+            rejected.append(why)
     return out
 
 
 def set_grasp(name: str):
     """The Grasp and joints of one member of the set, by name."""
-    for nm, data, joints in grasp_set():
+    for nm, data, joints in grasp_set(int(name.removeprefix("set")) + 1):  # the stream's first ones are the same
         if nm == name:
             return grasp_from_dict(data, source=nm), joints
     raise KeyError(name)

@@ -389,7 +389,7 @@ SPECIFIC_SCENARIOS = [
     (["gains"], "{right.y: 5}", "gains.right.y"),
     (["generated_hand"], "{joints: 1}", "generated_hand.joints"),
     (["generated_hand"], "{joints: 2.5}", "generated_hand.joints"),
-    (["generated_hand"], "{bends: [200]}", "generated_hand.bends[0]"),
+    (["generated_hand"], "{approach_deg: [200]}", "generated_hand.approach_deg[0]"),
     (["contact"], "{point_stiffness: -1}", "contact.point_stiffness"),
     (["self_motion"], "{kv: .nan}", "self_motion.kv"),
     (["hand"], "5", "hand"),

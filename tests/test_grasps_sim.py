@@ -12,7 +12,8 @@ import pytest
 from conftest import GRASPS, ROOT
 
 from rolldrake.analysis import load_grasp
-from rolldrake.simulation.plant.generated_hand import GeneratedHand, clearance, design_hand
+from rolldrake.simulation.plant.generated_hand import GeneratedHand, hand_measures
+from rolldrake.simulation.plant.hand_design import bent_finger
 from rolldrake.simulation.plant.initial import object_poses
 from rolldrake.simulation.runs.builders import minimum_jerk_moves
 from rolldrake.simulation.runs.tracking import (
@@ -25,15 +26,14 @@ from rolldrake.simulation.scenario import Move, Scenario, load_scenario
 
 
 def test_hand_fig3c_sdf_is_a_generated_design():
-    """hand_fig3c.sdf is the generator's finger with a 60 deg bend and a pad as
-    long as the links, the middle of the pad on the object: same bases."""
-    from rolldrake.simulation.plant.generated_hand import finger_design
-
+    """hand_fig3c.sdf is the fixed shape the generator had before the hand
+    design (`hand_design.bent_finger`) with a 60 deg bend and a pad as long as
+    the links, the middle of the pad on the object: same bases."""
     sdf = make_tracking_diagram(load_scenario(), None)
     g = load_grasp(GRASPS / "fig3c.yaml")
     for f, fc in zip(sdf.hand.fingers, g.finger_contacts):
         ob = g.objects[fc.object]
-        d = finger_design(fc.finger, ob.position + ob.radius * fc.direction, -fc.direction, 0.1, 0.1, 2, 60.0, False)
+        d = bent_finger(fc.finger, ob.position + ob.radius * fc.direction, -fc.direction, 0.1, 0.1, 2, 60.0, False)
         yaw = np.angle(np.exp(1j * (d.a[0] - d.q[0])))
         assert np.allclose(f.base, [*d.o[0], yaw], atol=1e-8), f.name
         assert np.allclose(f.q_nominal, d.q, atol=1e-9)
@@ -43,18 +43,23 @@ def test_hand_fig3c_sdf_is_a_generated_design():
 @pytest.mark.parametrize(
     "grasp,joints", [("fig3c", 2), ("fig3c", 3), ("disc3", 2), ("disc3", 3), ("chain3", 2), ("chain3", 3)]
 )
-def test_generated_hands_are_collision_free_and_touch_mid_pad(grasp, joints):
+def test_generated_hands_keep_clear_over_the_envelope_and_touch_where_designed(grasp, joints):
+    """The hand `track --grasp` generates for the shipped grasps: over the
+    default envelope every gap is at least the clearance and J_F is far from
+    singular; at the start each pad touches at its designed contact."""
+    from rolldrake.simulation.plant.generated_hand import envelope_motion
+    from rolldrake.simulation.runs.builders import generated_designs
+
     g = load_grasp(GRASPS / f"{grasp}.yaml")
     gen = GeneratedHand(joints=joints)
-    designs = design_hand(g, gen)
-    margin = gen.clearance * min(o.radius for o in g.objects)
-    for j, d in enumerate(designs):
-        others = designs[:j] + designs[j + 1 :]
-        assert clearance(d, g.finger_contacts[j].object, g, others) >= margin
     sc = Scenario(grasp=str(GRASPS / f"{grasp}.yaml"), generated_hand=gen)
+    designs = generated_designs(sc, g)
     ts = make_tracking_diagram(sc, None)
+    m = hand_measures(designs, g, gen, envelope_motion(g, gen, ts.zeta, ts.zeta_nominal))
+    assert m["follows_motion"] and m["min_clearance_mm"] >= m["clearance_required_mm"]
+    assert m["min_sigma_over_reach"] >= gen.min_sigma
     geom = ts.estimator.geometry(initial_plant_state(ts, sc))
-    assert np.allclose(geom.pad_s, [0.5 * (f.pad[0] + f.pad[1]) for f in ts.hand.fingers], atol=1e-9)  # mid-pad
+    assert np.allclose(geom.pad_s, [d.contact for d in designs], atol=1e-9)  # the plant's pads are the designs'
     assert all(f.s == joints for f in ts.hand.fingers)
 
 
@@ -74,16 +79,23 @@ def test_crowded_grasp_is_refused_with_the_finger_named(tmp_path):
     )
     lines = [ln for ln in out.stderr.strip().splitlines() if not ln.startswith("INFO:drake")]
     assert out.returncode == 2 and len(lines) == 1, out.stderr
-    assert "generated_hand: finger " in lines[0] and "no collision-free placement" in lines[0]
+    assert "generated_hand: finger " in lines[0] and "mm clearance" in lines[0], lines
 
 
-def test_three_link_hand_file_runs_like_the_generated_hand(tmp_path):
+def test_three_link_hand_file_tracks(tmp_path):
     """A hand given as an SDF file with three-link fingers (models/finger3.sdf
-    welded where the generator puts its bases) gives the generated hand's run."""
+    welded where the fixed shape `bent_finger` with a 60 deg bend puts its
+    bases: pad 0.1 m, nominal (0, -30, -30) deg) tracks a 5 mm move, as the
+    generated hand does (before the hand design this was the generated hand
+    itself; the exported generated hand's agreement with the generated one is
+    tests/test_hand_file.py's)."""
     grasp = GRASPS / "disc3.yaml"
-    gen = GeneratedHand(joints=3, pad_ratio=1.0, bends=[60.0])  # finger3.sdf: pad 0.1 m, nominal (0, -30, -30) deg
-    designs = design_hand(load_grasp(grasp), gen)
-    assert not any(d.mirror for d in designs)
+    g = load_grasp(grasp)
+    designs = []
+    for fc in g.finger_contacts:
+        ob = g.objects[fc.object]
+        P = ob.position + ob.radius * fc.direction
+        designs.append(bent_finger(fc.finger, P, -fc.direction, 0.1, 0.1, 3, 60.0, False))
     parts = []
     for d in designs:
         yaw = d.a[0] - d.q[0]
@@ -97,18 +109,17 @@ def test_three_link_hand_file_runs_like_the_generated_hand(tmp_path):
     moves = [Move("disc.y", 0.005, 0.0, 0.3)]
     runs = []
     for h in (str(hand), ""):
-        sc = Scenario(grasp=str(grasp), hand=h, generated_hand=gen, moves=moves, duration=0.3)
+        sc = Scenario(grasp=str(grasp), hand=h, generated_hand=GeneratedHand(joints=3), moves=moves, duration=0.3)
         ts = make_tracking_diagram(sc, None)
         r = simulate_tracking(ts, sc, progress=False)
         assert r.failure is None
-        runs.append(r.log["zeta"])
-    # the same mechanism with other bodies (the SDF's welded bases, inertias
-    # rounded to 4 digits): measured, x and y differ by 3.5e-5 m at most during
-    # the 5 mm move, phi by 2.9e-4 rad, and by 1e-5 m and 2e-5 rad at the end
-    assert np.ptp(runs[0][:, 1]) > 4e-3
-    diff = np.abs(runs[0] - runs[1]).max(axis=0)
-    assert diff[0] < 1e-4 and diff[1] < 1e-4 and diff[2] < 1e-3
-    assert np.allclose(runs[0][-1], runs[1][-1], atol=5e-5)
+        assert all(f.s == 3 for f in ts.hand.fingers)
+        runs.append(r.log["zeta"] - r.log["zeta_d"])
+    # both follow the 5 mm move; with the earlier generated hand (this very
+    # hand file's shape) the two runs differed by 3.5e-5 m at most; now two
+    # different hands: each within 1e-4 m and 1e-3 rad of zeta_d throughout
+    for err in runs:
+        assert np.abs(err[:, :2]).max() < 1e-4 and np.abs(err[:, 2]).max() < 1e-3
 
 
 def test_two_simulators_of_one_diagram_give_identical_results():

@@ -83,7 +83,7 @@ def test_every_limit_names_a_field_and_the_reference_shows_it():
         assert pattern in rows, f"{pattern}: not a field of any scenario schema"
     for pattern in limits.RANGES:
         assert rows[pattern] == limits.describe(pattern)
-    assert rows["generated_hand.bends[]"] == "> 0 and < 180"
+    assert rows["generated_hand.approach_deg[]"] == ">= -90 and <= 90"
 
 
 def _data_at(pattern: str, value) -> dict:
@@ -201,15 +201,17 @@ def test_grasp_reader_agrees_with_the_limits_tables_grasp_section():
     assert r_hi == 100.0 and [f for f, _ in limits.grasp_table()].count("objects[].radius") == 2
 
 
-def test_bends_below_180_degrees():
-    """A finger bent 180 deg folds onto itself: the table excludes 180 itself."""
+def test_approach_within_90_degrees_of_the_normal():
+    """A proximal link turned more than 90 deg from the contact normal points away from the pad."""
     from rolldrake.simulation.scenario import ScenarioError, load_scenario
 
-    assert load_scenario({"generated_hand": {"bends": [179.999]}}).generated_hand.bends == [179.999]
-    with pytest.raises(ScenarioError, match=r"generated_hand.bends\[0\]: must be > 0 and < 180, got 180$"):
-        load_scenario({"generated_hand": {"bends": [180]}})
-    with pytest.raises(ScenarioError, match="generated_hand.bends: 0 entries, fewer than the least of 1"):
-        load_scenario({"generated_hand": {"bends": []}})
+    assert load_scenario({"generated_hand": {"approach_deg": [90.0]}}).generated_hand.approach_deg == [90.0]
+    with pytest.raises(
+        ScenarioError, match=r"generated_hand.approach_deg\[0\]: must be >= -90 and <= 90, got 90.5$"
+    ):
+        load_scenario({"generated_hand": {"approach_deg": [90.5]}})
+    with pytest.raises(ScenarioError, match="generated_hand.approach_deg: 0 entries, fewer than the least of 1"):
+        load_scenario({"generated_hand": {"approach_deg": []}})
 
 
 def test_validate_writes_no_range():

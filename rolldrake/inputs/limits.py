@@ -44,10 +44,14 @@ RANGES: dict[str, tuple] = {
     "initial_error.*": (-1.0, 1.0, False),
     "generated_hand.joints": (2, 10, False),  # a planar finger needs at least two joints (Section IX)
     "generated_hand.link_mass": (0.0, 100.0, True),
-    "generated_hand.link_ratio": (0.0, 100.0, True),
-    "generated_hand.pad_ratio": (0.0, 100.0, True),
     "generated_hand.clearance": (0.0, 10.0, True),
-    "generated_hand.bends[]": (0.0, 180.0, True, True),  # a finger bent 180 deg folds onto itself
+    "generated_hand.link_lengths[]": (0.0, 100.0, True),
+    "generated_hand.stem_lengths[]": (0.0, 100.0, True),
+    "generated_hand.approach_deg[]": (-90.0, 90.0, False),  # beyond 90 deg a link would point away from the pad
+    "generated_hand.pad_margin": (0.0, 10.0, True),
+    "generated_hand.min_sigma": (0.0, 1.0, False),
+    "generated_hand.envelope_position": (0.0, 1.0, False),
+    "generated_hand.envelope_angle": (0.0, 3.2, False),
     "plant.time_step": (0.0, MAX_TIME_STEP, True),  # > 0: the runs need a discrete plant
     "plant.penetration_allowance": (0.0, 1.0, True),
     "plant.stiction_tolerance": (0.0, 1.0, True),
@@ -75,7 +79,9 @@ CHOICES: dict[str, tuple[str, ...]] = {
 #: the most entries of a list or mapping (DEFAULT_MAX_ENTRIES for any other)
 MAX_ENTRIES: dict[str, int] = {
     "moves": 1000,
-    "generated_hand.bends": 20,
+    "generated_hand.link_lengths": 10,
+    "generated_hand.stem_lengths": 10,
+    "generated_hand.approach_deg": 20,
     "gains": 1000,
     "initial_error": 1000,
     "gravity": 3,
@@ -84,7 +90,12 @@ MAX_ENTRIES: dict[str, int] = {
     "finger.torques": 20,
 }
 #: the fewest entries of a list or mapping (none for any other)
-MIN_ENTRIES: dict[str, int] = {"generated_hand.bends": 1, "gravity": 3}
+MIN_ENTRIES: dict[str, int] = {
+    "generated_hand.link_lengths": 1,
+    "generated_hand.stem_lengths": 1,
+    "generated_hand.approach_deg": 1,
+    "gravity": 3,
+}
 
 # ---- map and sweep specs (rolldrake.grids.maps)
 MAX_PARAMETERS = 3  # varied paths of one spec

@@ -20,9 +20,8 @@ from rolldrake.simulation.plant.hand_design import (
     FingerDesign,
     GeneratedHand,
     Motion,
-    design_hand,
-    hand_score,
 )
+from rolldrake.simulation.plant.hand_search import design_hand, hand_measures, hand_score
 from rolldrake.simulation.plant.initial import object_poses
 from rolldrake.simulation.plant.objects import (
     ContactParameters,
@@ -33,7 +32,16 @@ from rolldrake.simulation.plant.objects import (
 )
 from rolldrake.simulation.plant.workspace import finger_path, motion_samples, zeta_desired
 
-__all__ = ["GeneratedHand", "FingerDesign", "Motion", "add_generated_hand", "design_for", "design_hand", "pad_friction"]
+__all__ = [
+    "GeneratedHand",
+    "FingerDesign",
+    "Motion",
+    "add_generated_hand",
+    "design_for",
+    "design_hand",
+    "hand_measures",
+    "pad_friction",
+]
 
 
 def pad_friction(d: FingerDesign, fc, mu_o: float) -> float:
@@ -66,7 +74,9 @@ def stem_geometry(d: FingerDesign):
     return (d.link_width, length), RigidTransform([d.contact, -d.pad_depth - length / 2, 0.0])
 
 
-def add_generated_hand(plant, grasp: Grasp, designs: list[FingerDesign], gen: GeneratedHand, contact: ContactParameters):
+def add_generated_hand(
+    plant, grasp: Grasp, designs: list[FingerDesign], gen: GeneratedHand, contact: ContactParameters
+):
     """Add the designed fingers (`design_for`) to the plant: model instance `hand::<finger>`,
     revolute joints j1..js about z with actuators (limits nominal +-
     LIMIT_SPAN), links with box visuals (the distal link: the pad and its
@@ -122,14 +132,16 @@ DESIGN_PER_MOVE = 4
 
 def envelope_motion(grasp: Grasp, gen: GeneratedHand, zeta, zeta_nominal) -> Motion:
     """The default motion: from the grasp's own poses, each zeta component in
-    turn to +envelope, back, to -envelope and back (envelope_position for x
-    and y, envelope_angle for phi), the objects placed by `initial.object_poses`."""
+    turn to +envelope and to -envelope (envelope_position for x and y,
+    envelope_angle for phi), the objects placed by `initial.object_poses`
+    (the rolling contacts make each posture a function of the poses alone,
+    so the returns to the start add nothing)."""
     zeta_nominal = np.asarray(zeta_nominal, float)
     targets = [zeta_nominal]
     for c, name in enumerate(zeta):
         step = np.zeros(len(zeta))
         step[c] = gen.envelope_angle if name.endswith(".phi") else gen.envelope_position
-        targets += [zeta_nominal + step, zeta_nominal, zeta_nominal - step, zeta_nominal]
+        targets += [zeta_nominal + step, zeta_nominal - step]
     try:
         p_B = np.array([object_poses(grasp, tuple(zeta), t) for t in targets])
     except InputError as e:
@@ -138,7 +150,8 @@ def envelope_motion(grasp: Grasp, gen: GeneratedHand, zeta, zeta_nominal) -> Mot
 
 
 def scenario_motion(grasp: Grasp, zeta, zeta_nominal, moves, duration: float, initial_error=None) -> Motion:
-    """The scenario's motion: from its start (zeta_d(0) + initial_error) along its moves (`workspace.motion_samples`)."""
+    """The scenario's motion: from its start (zeta_d(0) + initial_error)
+    along its moves (`workspace.motion_samples`)."""
     try:
         _, p_B = motion_samples(grasp, tuple(zeta), zeta_nominal, moves, duration, per_move=DESIGN_PER_MOVE)
         if initial_error:
@@ -150,11 +163,24 @@ def scenario_motion(grasp: Grasp, zeta, zeta_nominal, moves, duration: float, in
     return Motion(p_B, finger_path)
 
 
+_MEMO: dict = {}
+
+
 def design_for(grasp: Grasp, gen: GeneratedHand, zeta, zeta_nominal, moves=(), duration=1.0, initial_error=None):
     """The hand a run uses: designed for the default envelope (`envelope_motion`,
     the hand `rolldrake hand` writes) unless the scenario's own motion
     (moves, initial error) fails with it (`hand_design.hand_score` < 1); then
-    designed for the scenario's motion followed by the envelope."""
+    designed for the scenario's motion followed by the envelope. The last few
+    answers are remembered (a run's diagram and its caller ask for the same hand)."""
+    key = repr((grasp.objects, grasp.finger_contacts, gen, tuple(zeta), list(moves), duration, initial_error))
+    if key not in _MEMO:
+        if len(_MEMO) >= 8:
+            _MEMO.pop(next(iter(_MEMO)))
+        _MEMO[key] = _design_for(grasp, gen, zeta, zeta_nominal, moves, duration, initial_error)
+    return _MEMO[key]
+
+
+def _design_for(grasp, gen, zeta, zeta_nominal, moves, duration, initial_error):
     env = envelope_motion(grasp, gen, zeta, zeta_nominal)
     if not moves and not initial_error:
         return design_hand(grasp, gen, env)

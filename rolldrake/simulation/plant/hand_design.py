@@ -8,7 +8,7 @@ outward normal, pointing into the object; e: the pad's direction, the
 tangent). The distal link is a short pad on the tangent plus a thin stem
 along the contact normal: the distal joint sits `stem` behind the contact
 (a T-shaped fingertip), the pad reaches the contact's travel along it plus
-`pad_margin` on either side. The proximal links, all of one length l, run
+1 or 2 `pad_margin` on either side (PAD_REACH). The proximal links, all of one length l, run
 back from the distal joint, link k turned by dev_k from -n. The candidates
 are every l in `link_lengths`, every stem in `stem_lengths`, every dev in
 `approach_deg` for the last two proximal links (earlier ones continue the
@@ -28,8 +28,8 @@ ratios, each 1 at its requirement:
   workspace check measures it, `workspace.singularity`);
 - joint limits: (LIMIT_SPAN - max |q - q_nominal|) / (LIMIT_SPAN / 2) (the
   limits are q_nominal +- LIMIT_SPAN; 1 when a joint travels half of it);
-- pad: the pad sized to the travel, or (a given hand checked over another
-  motion) the contact's least distance from the pad's ends over `pad_margin`.
+- pad: the contact's least distance from the pad's ends beyond its travel
+  over `pad_margin` (1 or 2 for a candidate: a longer pad scores higher).
 
 The hand's score is the worst finger's (its own ratios and its clearance to
 the others). Search: greedy (fingers in order of fewest feasible
@@ -40,7 +40,6 @@ score >= 1 is accepted; otherwise HandError names the worst finger and what
 binds it.
 """
 
-from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field
@@ -50,13 +49,15 @@ import numpy as np
 
 from rolldrake.analysis.grasp import Grasp
 from rolldrake.simulation.plant.geometry import unit
-from rolldrake.simulation.plant.hand import HandError, PlanarFinger
+from rolldrake.simulation.plant.hand import PlanarFinger
 
 #: Widths as fractions of the radius of the finger's object (`FingerDesign.scale`):
 #: the links, the pad's visual strip, the pad's collision box behind its
 #: surface (a disc presses in by millimetres under SAP; a thin box could be
 #: passed through), the bodies' thickness along z.
-LINK_WIDTH, PAD_WIDTH, PAD_DEPTH, THICKNESS = 0.08, 0.08, 0.15, 0.2
+LINK_WIDTH, PAD_WIDTH, PAD_DEPTH, THICKNESS = 0.08, 0.08, 0.1, 0.2
+#: The pad's reach beyond the contact's travel on its two sides, in pad margins: the candidates.
+PAD_REACH = ((2.0, 2.0), (1.0, 2.0), (2.0, 1.0), (1.0, 1.0))
 #: Joint limits: nominal +- this [rad].
 LIMIT_SPAN = np.pi / 2
 LINK_COLOR = [0.55, 0.55, 0.6, 1.0]
@@ -71,12 +72,13 @@ class GeneratedHand:
     link_mass: float = 0.01  # kg per link (Section VIII-B)
     clearance: float = 0.05  # least gap over the motion, as a fraction of the smallest radius
     # candidate proximal link lengths, fractions of the radius of the finger's object
-    link_lengths: list[float] = field(default_factory=lambda: [0.6, 1.0, 1.5])
+    link_lengths: list[float] = field(default_factory=lambda: [1.0, 1.5])
     # candidate distances of the distal joint behind the contact, fractions of the radius
     stem_lengths: list[float] = field(default_factory=lambda: [0.4, 0.7])
     # candidate directions of each proximal link from the contact normal [deg]
-    approach_deg: list[float] = field(default_factory=lambda: [-60.0, 60.0, -30.0, 30.0, 0.0])
-    # the pad reaches this fraction of the radius beyond the contact's travel along it, on each side
+    approach_deg: list[float] = field(default_factory=lambda: [-60.0, 60.0, -30.0, 30.0])
+    # the pad reaches at least this fraction of the radius beyond the contact's travel along it, on each side
+    # (the candidates: 1 or 2 of these on either side)
     pad_margin: float = 0.15
     min_sigma: float = 0.05  # least sigma_min(J_F) / reach over the motion (workspace.singularity's measure)
     # the motion designed for when the scenario has no moves: every zeta component +- these
@@ -187,7 +189,9 @@ def seg_seg(a, b, c, d):
 
     d1, d2 = cross(b - a, c - a), cross(b - a, d - a)
     d3, d4 = cross(d - c, a - c), cross(d - c, b - c)
-    ends = np.minimum(np.minimum(point_seg(a, c, d), point_seg(b, c, d)), np.minimum(point_seg(c, a, b), point_seg(d, a, b)))
+    ends = np.minimum(
+        np.minimum(point_seg(a, c, d), point_seg(b, c, d)), np.minimum(point_seg(c, a, b), point_seg(d, a, b))
+    )
     return np.where((d1 * d2 < 0) & (d3 * d4 < 0), 0.0, ends)
 
 
@@ -214,7 +218,9 @@ def finger_design(name, P, n, lengths, deviations, stem, below, above, scale) ->
     q = np.zeros(s)
     q[1:] = wrap(a[1:] - a[:-1])
     a = a[0] + np.concatenate([[0.0], np.cumsum(q[1:])])
-    return FingerDesign(name, o, a, q, np.asarray(lengths, float), stem, below + above, below, P - below * e, psi, scale)
+    return FingerDesign(
+        name, o, a, q, np.asarray(lengths, float), stem, below + above, below, P - below * e, psi, scale
+    )
 
 
 def bent_finger(name, P, n, length, pad_length, joints, bend, mirror):
@@ -304,14 +310,15 @@ def evaluate(d: FingerDesign, grasp: Grasp, j: int, motion: Motion, gen: Generat
     along = np.sum((P - T[:, :2]) * e, -1) - d.contact  # the contact's travel from its place at the start
     travel = (max(-along.min(), 0.0), max(along.max(), 0.0))
     m = gen.pad_margin * d.scale
-    if resize:  # the pad: the travel plus the margin either side
-        d = _with_pad(d, travel[0] + m, travel[1] + m)
+    # the pad's reach beyond the travel either side: as built when resized (the candidate's margins), else measured
+    spare = (d.contact - travel[0], d.pad_length - d.contact - travel[1])
+    if resize:
+        spare = (d.contact, d.pad_length - d.contact)
+        d = _with_pad(d, travel[0] + spare[0], travel[1] + spare[1])
         f = d.planar_finger()
         for k in range(K):
             o[k], T[k] = f.chain(q[k])
-        pad_ratio = 1.0
-    else:
-        pad_ratio = min(d.contact - travel[0], d.pad_length - d.contact - travel[1]) / m
+    pad_ratio = min(spare) / m
     caps = capsule_ends(o, T, d.contact, d.stem, d.pad_length, d.pad_depth)
     hw, body = d.half_widths(), d.bodies()
     terms = {}
@@ -328,14 +335,18 @@ def evaluate(d: FingerDesign, grasp: Grasp, j: int, motion: Motion, gen: Generat
                 g = seg_seg(caps[:, a_, 0], caps[:, a_, 1], caps[:, b_, 0], caps[:, b_, 1]) - hw[a_] - hw[b_]
                 if g.min() < gap:
                     gap, what = float(g.min()), "its own links"
-    terms["clearance"] = (gap / margin, f"within {gap * 1e3:.2f} mm of {what}")
+    terms["clearance"] = (gap / margin, gap_text(gap, what))
     reach = np.linalg.norm(np.diff(np.concatenate([o, P[:, None, :]], 1), axis=1), axis=-1).sum(-1)
     sig = sigma_min(contact_jacobian(o, P)) / reach
     terms["J_F"] = (float(sig.min()) / gen.min_sigma, f"J_F nearly singular (sigma_min/reach = {sig.min():.3g})")
     dq = np.abs(wrap(q - d.q)).max()
     terms["limits"] = ((LIMIT_SPAN - dq) / (0.5 * LIMIT_SPAN), f"a joint travels {np.degrees(dq):.0f} deg")
-    terms["pad"] = (pad_ratio, f"the contact comes within {pad_ratio * m * 1e3:.2f} mm of the pad's end")
+    terms["pad"] = (pad_ratio, f"the contact comes within {min(spare) * 1e3:.2f} mm of the pad's end")
     return Candidate(d, caps, hw, terms)
+
+
+def gap_text(gap: float, what: str) -> str:
+    return f"overlapping {what} by {-gap * 1e3:.2f} mm" if gap < 0 else f"within {gap * 1e3:.2f} mm of {what}"
 
 
 def _with_pad(d: FingerDesign, below: float, above: float) -> FingerDesign:
@@ -356,9 +367,6 @@ def pair_gap(cands: list[Candidate], other: Candidate) -> np.ndarray:
     return (g - hw).reshape(len(cands), -1).min(axis=1)
 
 
-# ---- the search
-
-
 def candidates(grasp: Grasp, j: int, gen: GeneratedHand) -> list[FingerDesign]:
     """Every candidate shape of finger j, in order of preference."""
     fc = grasp.finger_contacts[j]
@@ -369,144 +377,8 @@ def candidates(grasp: Grasp, j: int, gen: GeneratedHand) -> list[FingerDesign]:
     free = min(s - 1, 2)  # links whose direction is chosen; earlier ones continue the first of these
     m = gen.pad_margin * r
     out = []
-    for ratio, stem in itertools.product(gen.link_lengths, gen.stem_lengths):
+    for ratio, stem, (lo, hi) in itertools.product(gen.link_lengths, gen.stem_lengths, PAD_REACH):
         for combo in itertools.product(devs, repeat=free):
             dev = [combo[0]] * (s - 1 - free) + list(combo)
-            out.append(finger_design(fc.finger, P, n, [ratio * r] * (s - 1), dev, stem * r, m, m, r))
+            out.append(finger_design(fc.finger, P, n, [ratio * r] * (s - 1), dev, stem * r, lo * m, hi * m, r))
     return out
-
-
-def quality(ratios) -> float:
-    """Tie-break between candidates of equal worst ratio: the mean log of the ratios (capped at 10)."""
-    return 1e-3 * float(np.mean(np.log(np.clip(ratios, 1e-6, 10.0))))
-
-
-def nominal_motion(grasp: Grasp) -> Motion:
-    return Motion(np.concatenate([np.r_[o.position, 0.0] for o in grasp.objects])[None, :])
-
-
-def search(cands: list[list[Candidate]], margin: float):
-    """Greedy placement (fingers with the fewest feasible candidates first),
-    then coordinate ascent, from two orders; (choice, per-finger score, pair)
-    of the best, pair(j, k, ck) the clearance ratios of j's candidates to
-    finger k's candidate ck."""
-    n = len(cands)
-    self_score = [np.array([c.score for c in cs]) for cs in cands]
-    tie = [np.array([quality([v[0] for v in c.terms.values()]) for c in cs]) for cs in cands]
-    cache: dict = {}
-
-    def pair(j, k, ck):
-        if (j, k, ck) not in cache:
-            cache[(j, k, ck)] = pair_gap(cands[j], cands[k][ck]) / margin
-        return cache[(j, k, ck)]
-
-    def local(j, choice):
-        v = self_score[j].copy()
-        for k, ck in choice.items():
-            if k != j:
-                v = np.minimum(v, pair(j, k, ck))
-        return v
-
-    best = None
-    for order in (sorted(range(n), key=lambda j: int(np.sum(self_score[j] >= 1.0))), list(range(n))):
-        choice: dict = {}
-        for j in order:
-            choice[j] = int(np.argmax(local(j, choice) + tie[j]))
-        for _ in range(10):
-            changed = False
-            for j in order:
-                v = local(j, choice) + tie[j]
-                b = int(np.argmax(v))
-                if v[b] > v[choice[j]] + 1e-12:
-                    choice[j], changed = b, True
-            if not changed:
-                break
-        scores = {j: float(local(j, choice)[choice[j]]) for j in range(n)}
-        if best is None or min(scores.values()) > min(best[1].values()):
-            best = (dict(choice), scores)
-        if min(scores.values()) >= 1.0:
-            break
-    return best[0], best[1], pair, local
-
-
-#: Stage 2 re-scores this many of each finger's best stage-1 candidates over the motion, then more.
-SHORTLISTS = (6, 24)
-
-
-def design_hand(grasp: Grasp, gen: GeneratedHand, motion: Motion | None = None) -> list[FingerDesign]:
-    """The hand for `grasp` and `motion` (the grasp's own poses when None).
-    Stage 1 scores every candidate at the grasp's own poses and searches
-    (`search`); stage 2 re-scores each finger's SHORTLISTS best candidates
-    (given stage 1's other fingers) over the motion and searches again,
-    longer lists when no hand is found. Raises HandError naming the finger
-    that cannot be placed and what blocks it."""
-    if gen.joints < 2:
-        raise HandError(
-            f"generated_hand.joints: a planar finger needs at least two joints (Section IX), got {gen.joints}"
-        )
-    margin = gen.clearance * min(o.radius for o in grasp.objects)
-    n = len(grasp.finger_contacts)
-    nominal = nominal_motion(grasp)
-    motion = motion or nominal
-    cands = [[evaluate(d, grasp, j, nominal, gen, margin) for d in candidates(grasp, j, gen)] for j in range(n)]
-    choice, scores, pair, local = search(cands, margin)
-    if len(motion.p_B) > 1:
-        ranked = [np.argsort(-local(j, choice), kind="stable") for j in range(n)]
-        scored: dict = {}
-        for size in SHORTLISTS:
-            picks = [[int(i) for i in ranked[j][:size]] for j in range(n)]
-            for j in range(n):
-                for i in picks[j]:
-                    if (j, i) not in scored:
-                        scored[(j, i)] = evaluate(cands[j][i].design, grasp, j, motion, gen, margin)
-            picks = [[i for i in picks[j] if scored[(j, i)] is not None] for j in range(n)]
-            empty = [j for j in range(n) if not picks[j]]
-            if empty:
-                if size == SHORTLISTS[-1]:
-                    raise HandError(
-                        f"finger {grasp.finger_contacts[empty[0]].finger}: no candidate finger can follow the motion"
-                    )
-                continue
-            sub = [[scored[(j, i)] for i in picks[j]] for j in range(n)]
-            choice, scores, pair, local = search(sub, margin)
-            if min(scores.values()) >= 1.0:
-                break
-        cands = sub
-    worst = min(scores, key=scores.get)
-    if scores[worst] < 1.0:
-        raise HandError(_why(grasp, gen, cands, choice, worst, margin, pair))
-    return [cands[j][choice[j]].design for j in range(n)]
-
-
-def hand_score(designs: list[FingerDesign], grasp: Grasp, gen: GeneratedHand, motion: Motion) -> float:
-    """The worst ratio of a designed hand over a motion (pads as they are); >= 1: it meets every requirement."""
-    margin = gen.clearance * min(o.radius for o in grasp.objects)
-    cands = [evaluate(d, grasp, j, motion, gen, margin, resize=False) for j, d in enumerate(designs)]
-    if any(c is None for c in cands):
-        return -np.inf
-    worst = min(c.score for c in cands)
-    for j in range(len(cands)):
-        for k in range(j + 1, len(cands)):
-            worst = min(worst, float(pair_gap([cands[j]], cands[k])[0]) / margin)
-    return worst
-
-
-def _why(grasp, gen, cands, choice, j, margin, pair) -> str:
-    """One line: what blocks finger j's best candidate."""
-    name = grasp.finger_contacts[j].finger
-    c = cands[j][choice[j]]
-    terms = dict(c.terms)
-    for k, ck in choice.items():
-        if k != j:
-            g = float(pair(j, k, ck)[choice[j]])
-            terms[f"finger {k}"] = (g, f"within {g * margin * 1e3:.2f} mm of finger {grasp.finger_contacts[k].finger}")
-    key = min(terms, key=lambda t: terms[t][0])
-    need = {
-        "J_F": f"sigma_min(J_F)/reach >= {gen.min_sigma:g}",
-        "limits": f"joints within {np.degrees(LIMIT_SPAN / 2):.0f} deg of nominal",
-        "pad": f"the contact {gen.pad_margin:g} x radius inside the pad's ends",
-    }.get(key, f"{margin * 1e3:.2f} mm clearance")
-    return (
-        f"finger {name}: no {gen.joints}-joint finger of the {len(cands[j])} candidates meets {need} over the "
-        f"motion; the best found is {terms[key][1]}"
-    )
