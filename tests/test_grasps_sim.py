@@ -55,7 +55,7 @@ def test_generated_hands_keep_clear_over_the_envelope_and_touch_where_designed(g
     sc = Scenario(grasp=str(GRASPS / f"{grasp}.yaml"), generated_hand=gen)
     designs = generated_designs(sc, g)
     ts = make_tracking_diagram(sc, None)
-    m = hand_measures(designs, g, gen, envelope_motion(g, gen, ts.zeta, ts.zeta_nominal))
+    m = hand_measures(designs, g, gen, envelope_motion(g, gen, ts.zeta, ts.zeta_nominal, ts.report.motion.B))
     assert m["follows_motion"] and m["min_clearance_mm"] >= m["clearance_required_mm"]
     assert m["min_sigma_over_reach"] >= gen.min_sigma
     geom = ts.estimator.geometry(initial_plant_state(ts, sc))

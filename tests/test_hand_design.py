@@ -51,7 +51,7 @@ def _check_design(grasp, joints):
     designs = generated_designs(sc, grasp)
     ts = make_tracking_diagram(sc, None)
     gen = sc.generated_hand
-    m = hand_measures(designs, grasp, gen, envelope_motion(grasp, gen, ts.zeta, ts.zeta_nominal))
+    m = hand_measures(designs, grasp, gen, envelope_motion(grasp, gen, ts.zeta, ts.zeta_nominal, ts.report.motion.B))
     assert m["follows_motion"]
     assert m["min_clearance_mm"] >= m["clearance_required_mm"], m
     assert m["min_sigma_over_reach"] >= gen.min_sigma, m

@@ -206,9 +206,7 @@ def test_approach_within_90_degrees_of_the_normal():
     from rolldrake.simulation.scenario import ScenarioError, load_scenario
 
     assert load_scenario({"generated_hand": {"approach_deg": [90.0]}}).generated_hand.approach_deg == [90.0]
-    with pytest.raises(
-        ScenarioError, match=r"generated_hand.approach_deg\[0\]: must be >= -90 and <= 90, got 90.5$"
-    ):
+    with pytest.raises(ScenarioError, match=r"generated_hand.approach_deg\[0\]: must be >= -90 and <= 90, got 90.5$"):
         load_scenario({"generated_hand": {"approach_deg": [90.5]}})
     with pytest.raises(ScenarioError, match="generated_hand.approach_deg: 0 entries, fewer than the least of 1"):
         load_scenario({"generated_hand": {"approach_deg": []}})

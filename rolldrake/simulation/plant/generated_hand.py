@@ -130,7 +130,25 @@ def add_generated_hand(
 DESIGN_PER_MOVE = 4
 
 
-def envelope_motion(grasp: Grasp, gen: GeneratedHand, zeta, zeta_nominal) -> Motion:
+def rolled(grasp: Grasp, p_B: np.ndarray, zetas, zeta_nominal, B, zeta) -> np.ndarray:
+    """p_B (K x 3m) with each object angle that is not a zeta component
+    turned as the rolling between the objects turns it, to first order:
+    phi = phi_0 + (B (zeta - zeta_nominal))_phi (eq. 6, p_B-dot = B zeta-dot).
+    The placement (`initial.object_poses`) keeps those angles where they
+    were, but a disc rolling on another turns (measured on the set's set01:
+    free angles of -0.070 and +0.088 rad after a 2 mm move of B1.x), and the
+    pads are sized for the contact's travel that turning gives."""
+    if B is None:
+        return p_B
+    out = np.array(p_B, float)
+    dz = np.atleast_2d(np.asarray(zetas, float) - np.asarray(zeta_nominal, float))
+    for i, o in enumerate(grasp.objects):
+        if f"{o.name}.phi" not in zeta:
+            out[:, 3 * i + 2] += dz @ np.asarray(B)[3 * i + 2]
+    return out
+
+
+def envelope_motion(grasp: Grasp, gen: GeneratedHand, zeta, zeta_nominal, B=None) -> Motion:
     """The default motion: from the grasp's own poses, each zeta component in
     turn to +envelope and to -envelope (envelope_position for x and y,
     envelope_angle for phi), the objects placed by `initial.object_poses`
@@ -146,45 +164,50 @@ def envelope_motion(grasp: Grasp, gen: GeneratedHand, zeta, zeta_nominal) -> Mot
         p_B = np.array([object_poses(grasp, tuple(zeta), t) for t in targets])
     except InputError as e:
         raise HandError(f"the design envelope cannot be reached: {e}") from None
-    return Motion(p_B, finger_path)
+    return Motion(rolled(grasp, p_B, targets, zeta_nominal, B, zeta), finger_path)
 
 
-def scenario_motion(grasp: Grasp, zeta, zeta_nominal, moves, duration: float, initial_error=None) -> Motion:
+def scenario_motion(grasp: Grasp, zeta, zeta_nominal, moves, duration: float, initial_error=None, B=None) -> Motion:
     """The scenario's motion: from its start (zeta_d(0) + initial_error)
     along its moves (`workspace.motion_samples`)."""
     try:
-        _, p_B = motion_samples(grasp, tuple(zeta), zeta_nominal, moves, duration, per_move=DESIGN_PER_MOVE)
+        t, p_B = motion_samples(grasp, tuple(zeta), zeta_nominal, moves, duration, per_move=DESIGN_PER_MOVE)
+        zetas = [zeta_desired(zeta_nominal, tuple(zeta), moves, tk) for tk in t]
         if initial_error:
             err = np.array([initial_error.get(z, 0.0) for z in zeta])
             start = zeta_desired(zeta_nominal, tuple(zeta), moves, 0.0) + err
             p_B = np.vstack([object_poses(grasp, tuple(zeta), start), p_B])
+            zetas = [start, *zetas]
     except InputError as e:
         raise HandError(f"the scenario's motion cannot be reached: {e}") from None
-    return Motion(p_B, finger_path)
+    return Motion(rolled(grasp, p_B, zetas, zeta_nominal, B, zeta), finger_path)
 
 
 _MEMO: dict = {}
 
 
-def design_for(grasp: Grasp, gen: GeneratedHand, zeta, zeta_nominal, moves=(), duration=1.0, initial_error=None):
+def design_for(
+    grasp: Grasp, gen: GeneratedHand, zeta, zeta_nominal, moves=(), duration=1.0, initial_error=None, B=None
+):
     """The hand a run uses: designed for the default envelope (`envelope_motion`,
     the hand `rolldrake hand` writes) unless the scenario's own motion
     (moves, initial error) fails with it (`hand_design.hand_score` < 1); then
-    designed for the scenario's motion followed by the envelope. The last few
+    designed for the scenario's motion followed by the envelope. B (eq. 6)
+    turns the free object angles (`rolled`). The last few
     answers are remembered (a run's diagram and its caller ask for the same hand)."""
     key = repr((grasp.objects, grasp.finger_contacts, gen, tuple(zeta), list(moves), duration, initial_error))
     if key not in _MEMO:
         if len(_MEMO) >= 8:
             _MEMO.pop(next(iter(_MEMO)))
-        _MEMO[key] = _design_for(grasp, gen, zeta, zeta_nominal, moves, duration, initial_error)
+        _MEMO[key] = _design_for(grasp, gen, zeta, zeta_nominal, moves, duration, initial_error, B)
     return _MEMO[key]
 
 
-def _design_for(grasp, gen, zeta, zeta_nominal, moves, duration, initial_error):
-    env = envelope_motion(grasp, gen, zeta, zeta_nominal)
+def _design_for(grasp, gen, zeta, zeta_nominal, moves, duration, initial_error, B):
+    env = envelope_motion(grasp, gen, zeta, zeta_nominal, B)
     if not moves and not initial_error:
         return design_hand(grasp, gen, env)
-    scen = scenario_motion(grasp, zeta, zeta_nominal, moves, duration, initial_error)
+    scen = scenario_motion(grasp, zeta, zeta_nominal, moves, duration, initial_error, B)
     try:
         designs = design_hand(grasp, gen, env)
         if hand_score(designs, grasp, gen, scen) >= 1.0:

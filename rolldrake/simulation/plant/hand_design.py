@@ -40,7 +40,6 @@ score >= 1 is accepted; otherwise HandError names the worst finger and what
 binds it.
 """
 
-
 import itertools
 from dataclasses import dataclass, field
 from types import SimpleNamespace

@@ -63,7 +63,14 @@ def generated_designs(sc: Scenario, grasp: Grasp, report: Report | None = None):
     zeta_nominal = report.motion.E_B @ np.concatenate([np.r_[o.position, 0.0] for o in grasp.objects])
     try:
         return design_for(
-            grasp, sc.generated_hand, zeta, zeta_nominal, sc.moves, sc.duration, dict(sc.initial_error) or None
+            grasp,
+            sc.generated_hand,
+            zeta,
+            zeta_nominal,
+            sc.moves,
+            sc.duration,
+            dict(sc.initial_error) or None,
+            report.motion.B,
         )
     except HandError as e:
         raise ScenarioError(f"{sc.source}: generated_hand: {e}") from None
