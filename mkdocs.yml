@@ -90,6 +90,7 @@ nav:
       - decisions/table-i-configurations.md
       - decisions/hands-and-physical-numbers.md
       - decisions/generated-hand-links.md
+      - decisions/hand-design.md
       - decisions/contact-parameters.md
       - decisions/starting-state-and-moves.md
       - decisions/redundant-fingers.md

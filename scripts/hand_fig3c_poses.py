@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Print models/hand_fig3c.sdf: four finger.sdf fingers welded so that at
 their nominal posture (0, -60 deg) the middle of each pad touches its Fig. 3(c)
-disc. The poses are the hand generator's (`finger_design`) with a 60 deg bend
+disc. The poses are the earlier generator's fixed shape (`hand_design.bent_finger`) with a 60 deg bend
 and a pad as long as the links (tests/test_grasps_sim.py checks it). Usage:
     python scripts/hand_fig3c_poses.py > models/hand_fig3c.sdf
 """
@@ -10,7 +10,7 @@ import numpy as np
 
 from rolldrake.analysis import load_grasp
 from rolldrake.inputs.paths import MODELS
-from rolldrake.simulation.plant.generated_hand import finger_design
+from rolldrake.simulation.plant.hand_design import bent_finger
 
 
 def main():
@@ -18,7 +18,7 @@ def main():
     includes, welds = [], []
     for fc in grasp.finger_contacts:
         ob = grasp.objects[fc.object]
-        d = finger_design(fc.finger, ob.position + ob.radius * fc.direction, -fc.direction, 0.1, 0.1, 2, 60.0, False)
+        d = bent_finger(fc.finger, ob.position + ob.radius * fc.direction, -fc.direction, 0.1, 0.1, 2, 60.0, False)
         yaw = np.angle(np.exp(1j * (d.a[0] - d.q[0])))
         includes.append(
             f"    <include>\n      <uri>package://rolldrake/finger.sdf</uri>\n      <name>{d.name}</name>\n"

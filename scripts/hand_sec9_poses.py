@@ -3,7 +3,7 @@
 pad 30 mm) welded so that at their nominal posture (0, -30, -30 deg) the
 middle of each pad touches its disc of models/grasps/sec9.yaml at the grasp's
 contact angle, a few mm beyond the pad's middle (BEYOND). The poses are the hand
-generator's (`finger_design`) with a 120 deg total bend. Usage:
+earlier generator's fixed shape (`hand_design.bent_finger`) with a 120 deg total bend. Usage:
     python scripts/hand_sec9_poses.py > models/hand_sec9.sdf
 """
 
@@ -11,7 +11,7 @@ import numpy as np
 
 from rolldrake.analysis import load_grasp
 from rolldrake.inputs.paths import MODELS
-from rolldrake.simulation.plant.generated_hand import finger_design
+from rolldrake.simulation.plant.hand_design import bent_finger
 
 LINK, PAD = 0.04, 0.03
 # total bend 120 deg (fingers start folded) and how far each contact starts
@@ -44,7 +44,7 @@ def main():
         beyond = BEYOND[fc.finger]
         n = -fc.direction
         e = np.array([n[1], -n[0]])  # along the pad
-        d = finger_design(fc.finger, ob.position + ob.radius * fc.direction - beyond * e, n, LINK, PAD, 3, BEND, False)
+        d = bent_finger(fc.finger, ob.position + ob.radius * fc.direction - beyond * e, n, LINK, PAD, 3, BEND, False)
         yaw = np.angle(np.exp(1j * (d.a[0] - d.q[0])))
         includes.append(
             f"    <include>\n      <uri>package://rolldrake/finger_sec9.sdf</uri>\n      <name>{d.name}</name>\n"
