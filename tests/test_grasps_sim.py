@@ -257,10 +257,13 @@ def test_unknown_move_name_lists_the_valid_names(tmp_path):
 )
 def test_failing_grasps_refused_then_forced(tmp_path, grasp, condition, failure):
     """Refused with the condition named (exit 2); with --force the run goes
-    ahead and ends by saying how it failed (exit 1), logs kept. Without
-    gravity Fig. 3(a) has no internal force (I_I = 0) to hold its discs with,
-    so every contact goes slack at once; Fig. 3(b)'s discs slide down between
-    the pads (Ker L: the fingers do not hold them vertically)."""
+    ahead, logs kept. Without gravity Fig. 3(a) has no internal force (I_I =
+    0) to hold its discs with, so every contact goes slack at once and the
+    run ends by saying so (exit 1); Fig. 3(b)'s discs roll along Ker L (the
+    fingers do not hold them vertically): with the fixed-shape hand they slid
+    out between the pads within 0.5 s (exit 1); the designed hand's pads hold
+    them longer, and in 0.5 s the left disc has rolled down and the right up
+    (measured: -0.52 and +0.50 mm)."""
     p = tmp_path / "s.yaml"
     p.write_text(f"grasp: {GRASPS / (grasp + '.yaml')}\n" + ("gravity: [0, 0, 0]\n" if grasp == "fig3a" else ""))
     base = [
@@ -279,8 +282,12 @@ def test_failing_grasps_refused_then_forced(tmp_path, grasp, condition, failure)
     lines = [ln for ln in out.stderr.strip().splitlines() if not ln.startswith("INFO:drake")]
     assert out.returncode == 2 and len(lines) == 1 and condition in lines[0] and "--force" in lines[0]
     out = subprocess.run(base + ["--force"], capture_output=True, text=True, cwd=ROOT)
-    assert out.returncode == 1, out.stderr
-    assert f"FAILED: {failure}" in out.stderr and "Traceback" not in out.stderr
+    assert "Traceback" not in out.stderr
+    if failure:
+        assert out.returncode == 1 and f"FAILED: {failure}" in out.stderr, out.stderr
+    else:  # the Ker L mode: the discs roll vertically in opposite directions
+        e = __import__("json").loads((tmp_path / "o" / "summary.json").read_text())["final_error"]
+        assert e["left.y"] < -2e-4 and e["right.y"] > 2e-4, e
     assert (tmp_path / "o" / "log.npz").is_file() and (tmp_path / "o" / "tracking.png").is_file()
 
 

@@ -81,7 +81,7 @@ def search(cands: list[list[Candidate]], margin: float, start: dict | None = Non
 
 
 #: Stage 2 re-scores this many of each finger's best stage-1 candidates over the motion, then more.
-SHORTLISTS = (6, 24, 96)
+SHORTLISTS = (8, 24)
 
 
 def design_hand(grasp: Grasp, gen: GeneratedHand, motion: Motion | None = None) -> list[FingerDesign]:
