@@ -9,7 +9,10 @@ per grasp whether a hand was found (else the design's one-line refusal),
 the design's measures over the motion, and the run's failure message (or
 none) with its largest tracking error.
 
-    python scripts/hand_set.py [--only set03,set07] [--out docs/data/hand_set.json]
+    python scripts/hand_set.py [--only set03,set07] [--from 0 --to 40] [--out docs/data/hand_set.json]
+    python scripts/hand_set.py --merge PART.json PART.json [--out docs/data/hand_set.json]
+
+(--from/--to run a part, --merge joins the parts' rows into one file: two parts run side by side.)
 """
 
 from __future__ import annotations
@@ -112,12 +115,18 @@ def closest_contacts(grasp) -> float | None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--only", default="", help="comma-separated grasp names (default: all)")
+    ap.add_argument("--from", dest="first", type=int, default=0, help="first index of the part to run")
+    ap.add_argument("--to", dest="last", type=int, default=SIZE, help="one past the last index")
+    ap.add_argument("--merge", nargs="+", default=[], help="join the rows of these part files")
     ap.add_argument("--out", default=str(ROOT / "docs" / "data" / "hand_set.json"))
     args = ap.parse_args(argv)
     only = set(filter(None, args.only.split(",")))
+    if args.merge:
+        rows = [r for p in args.merge for r in json.loads(Path(p).read_text())["rows"]]
+        return write(sorted(rows, key=lambda r: r["grasp"]), args.out)
     rows = []
-    for name, data, joints in grasp_set():
-        if only and name not in only:
+    for index, (name, data, joints) in enumerate(grasp_set()):
+        if (only and name not in only) or not args.first <= index < args.last:
             continue
         row = run_one(name, data, joints)
         rows.append(row)
@@ -127,6 +136,10 @@ def main(argv=None) -> int:
             f"{'tracked' if row.get('tracked') else 'failed: ' + str(row.get('failure'))}",
             flush=True,
         )
+    return write(rows, args.out)
+
+
+def write(rows, out) -> int:
     doc = {
         "generated_by": "scripts/hand_set.py",
         "grasps": f"tests/grasp_set.py (seed {SEED}, {SIZE} grasps)",
@@ -136,8 +149,8 @@ def main(argv=None) -> int:
         "hands": sum(r["hand"] for r in rows),
         "tracked": sum(bool(r.get("tracked")) for r in rows),
     }
-    Path(args.out).write_text(json.dumps(doc, indent=1) + "\n")
-    print(f"{doc['hands']}/{len(rows)} hands, {doc['tracked']}/{len(rows)} tracked; wrote {args.out}")
+    Path(out).write_text(json.dumps(doc, indent=1) + "\n")
+    print(f"{doc['hands']}/{len(rows)} hands, {doc['tracked']}/{len(rows)} tracked; wrote {out}")
     return 0
 
 

@@ -39,30 +39,30 @@ def test_exported_hand_is_the_generated_plant(tmp_path, grasp_path, joints):
 
 
 @pytest.mark.parametrize("joints", [2, 3])
-def test_mirrored_fingers_round_trip(tmp_path, monkeypatch, joints):
-    """Fingers whose distal joint sits under the pad's far end, every finger mirrored."""
+def test_other_finger_shapes_round_trip(tmp_path, monkeypatch, joints):
+    """Fingers of other shapes than the search picks for disc3 (links turned 0.3 rad from the normal, a longer stem,
+    the contact off the pad's middle) export to the same plant."""
     from rolldrake.simulation.plant import generated_hand as gh
     from rolldrake.simulation.plant.hand_design import finger_design
 
     grasp_path = "models/grasps/disc3.yaml"
     design = gh.design_hand
 
-    def mirrored(grasp, gen, *a, **k):
+    def reshaped(grasp, gen, *a, **k):
         out = []
         for d, fc in zip(design(grasp, gen, *a, **k), grasp.finger_contacts):
             ob = grasp.objects[fc.object]
             P = ob.position + ob.radius * fc.direction
-            near = d.contact if not d.mirror else d.pad_length - d.contact
+            r = ob.radius
             dev = [0.3] * (joints - 1)  # rad from the contact normal
-            far = d.pad_length - near
-            out.append(finger_design(d.name, P, -fc.direction, d.lengths, dev, near, far, True, d.scale))
+            out.append(finger_design(d.name, P, -fc.direction, d.lengths, dev, 0.9 * r, 0.1 * r, 0.35 * r, r))
         return out
 
-    monkeypatch.setattr(gh, "design_hand", mirrored)
+    monkeypatch.setattr(gh, "design_hand", reshaped)
     sc = Scenario(grasp=grasp_path)
     sc.generated_hand = _gen(joints)
     designs = generated_designs(sc, load_grasp(grasp_path))  # through the patched design_hand
-    assert all(d.mirror for d in designs)
+    assert all(np.isclose(d.contact, 0.1 * d.scale) and np.isclose(d.stem, 0.9 * d.scale) for d in designs)
     sdf = tmp_path / "hand.sdf"
     sdf.write_text(hand_sdf(designs, load_grasp(grasp_path), _gen(joints), Scenario().contact))
     _compare_plants(sdf, grasp_path, joints)

@@ -317,7 +317,7 @@ def evaluate(d: FingerDesign, grasp: Grasp, j: int, motion: Motion, gen: Generat
         f = d.planar_finger()
         for k in range(K):
             o[k], T[k] = f.chain(q[k])
-    pad_ratio = min(spare) / m
+    pad_ratio = min(spare) / m * (1.0 + 1e-9)  # a candidate's least reach is one margin, up to round-off
     caps = capsule_ends(o, T, d.contact, d.stem, d.pad_length, d.pad_depth)
     hw, body = d.half_widths(), d.bodies()
     terms = {}
