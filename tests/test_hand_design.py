@@ -76,7 +76,7 @@ def test_contacts_35_degrees_apart_on_one_disc_both_get_fingers():
     assert m["min_clearance_mm"] > 0.0
 
 
-@pytest.mark.parametrize("name", ["set02", "set03"])
+@pytest.mark.parametrize("name", ["set02", "set23"])
 def test_hand_set_grasps_get_hands_meeting_the_requirements(name):
     grasp, joints = set_grasp(name)
     _check_design(grasp, joints)
