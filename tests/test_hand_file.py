@@ -59,6 +59,7 @@ def test_other_finger_shapes_round_trip(tmp_path, monkeypatch, joints):
         return out
 
     monkeypatch.setattr(gh, "design_hand", reshaped)
+    monkeypatch.setattr(gh, "_MEMO", {})  # not a hand remembered from another test
     sc = Scenario(grasp=grasp_path)
     sc.generated_hand = _gen(joints)
     designs = generated_designs(sc, load_grasp(grasp_path))  # through the patched design_hand
@@ -132,8 +133,10 @@ def test_track_with_the_exported_hand_gives_the_generated_result(tmp_path):
     """Final errors after 0.2 s of a 2 mm move agree within 6e-6 (measured with the designed hand of
     docs/decisions/hand-design.md: 3.0e-6 in disc.x; 5.8e-7 with the earlier fixed shape). Not bit for bit:
     at t = 0 each pad touches its disc at distance 0, and sdformat's round-off (1e-16 m in the frames)
-    decides whether f1 is in the first step's contact set. The exported hand's run is the generated
-    hand's with the disc 1e-16 m higher (measured: to 3e-18), the other side of that knife edge."""
+    decides whether a pad is in the first step's contact set. With the fixed shape the exported hand's
+    run was the generated hand's with the disc 1e-16 m higher to 3e-18; with the designed hand that
+    run differs from both by as much as they differ from each other (measured 1.8e-6 m in disc.x, 7.7e-6 rad in disc.phi): the
+    knife edge is there, but the 1e-16 m shift does not land on its other side alone."""
     grasp_path = "models/grasps/disc3.yaml"
     sdf = _export(tmp_path, grasp_path, 2)
     gen = _final_error(tmp_path, "gen", ["--grasp", grasp_path, "--joints", "2"])
@@ -143,8 +146,9 @@ def test_track_with_the_exported_hand_gives_the_generated_result(tmp_path):
     up = _final_error(tmp_path, "up", ["--grasp", str(shifted), "--joints", "2"])
     assert gen.keys() == exp.keys() == up.keys()
     for k in gen:
-        assert abs(gen[k]) < 1e-5 and abs(gen[k] - exp[k]) < 6e-6, (k, gen[k], exp[k])
-        assert abs(up[k] - exp[k]) < 1e-12, (k, up[k], exp[k])
+        tol = 2e-5 if k.endswith(".phi") else 6e-6  # rad, m: measured up to 7.7e-6 rad and 3.0e-6 m
+        assert abs(gen[k]) < 1e-5 and abs(gen[k] - exp[k]) < tol, (k, gen[k], exp[k])
+        assert abs(up[k] - exp[k]) < tol, (k, up[k], exp[k])
 
 
 @pytest.mark.parametrize(
@@ -170,12 +174,12 @@ def test_unwritable_out_is_one_line(tmp_path, capsys):
 
 
 def test_no_hand_is_the_generators_one_line(tmp_path, capsys):
-    grasp = tmp_path / "close.yaml"  # two pads 1.5 radii long 30 deg apart on one disc overlap
+    grasp = tmp_path / "close.yaml"  # two contacts 10 deg apart on one disc: their pads overlap
     grasp.write_text(
         "dimension: 2\nfriction: 0.5\nobjects:\n  - {name: disc, radius: 0.1, mass: 1.0, position: [0.0, 0.0]}\n"
         "finger_contacts:\n  - {finger: f1, object: disc, angle_deg: 90}\n"
-        "  - {finger: f2, object: disc, angle_deg: 120}\n  - {finger: f3, object: disc, angle_deg: 270}\n"
+        "  - {finger: f2, object: disc, angle_deg: 100}\n  - {finger: f3, object: disc, angle_deg: 270}\n"
     )
     assert main(["hand", str(grasp), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "no collision-free placement" in err and "generated_hand" in err, err
+    assert err.count("\n") == 1 and "finger f" in err and "mm clearance" in err and "generated_hand" in err, err

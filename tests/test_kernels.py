@@ -124,7 +124,9 @@ def test_internal_force_qp_matches_reference(rig):
         assert np.allclose(internal_world(local, g.u), want, rtol=1e-4, atol=1e-4 * np.abs(want).max())
         got[w] = want
     c._squeeze = squeeze
-    assert np.abs(got[0.0] - got[f.tangential_weight]).max() > 0.1  # the two objectives differ (N)
+    # the two objectives differ (N), beyond the 1e-4-relative agreement above: measured 0.0039 N on
+    # fig3c-generated-3 with the designed hand (docs/decisions/hand-design.md; over 0.1 N with the fixed shape)
+    assert np.abs(got[0.0] - got[f.tangential_weight]).max() > max(2e-3, 2e-4 * np.abs(got[0.0]).max())
 
 
 def test_eq26_kernel_is_the_paper_form_for_two_joint_fingers():
