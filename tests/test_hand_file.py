@@ -135,8 +135,9 @@ def test_track_with_the_exported_hand_gives_the_generated_result(tmp_path):
     at t = 0 each pad touches its disc at distance 0, and sdformat's round-off (1e-16 m in the frames)
     decides whether a pad is in the first step's contact set. With the fixed shape the exported hand's
     run was the generated hand's with the disc 1e-16 m higher to 3e-18; with the designed hand that
-    run differs from both by as much as they differ from each other (measured 1.8e-6 m in disc.x, 7.7e-6 rad in disc.phi): the
-    knife edge is there, but the 1e-16 m shift does not land on its other side alone."""
+    run differs from both by as much as they differ from each other (measured 1.8e-6 m in disc.x,
+    7.7e-6 rad in disc.phi): the knife edge is there, but the 1e-16 m shift does not land on its other
+    side alone."""
     grasp_path = "models/grasps/disc3.yaml"
     sdf = _export(tmp_path, grasp_path, 2)
     gen = _final_error(tmp_path, "gen", ["--grasp", grasp_path, "--joints", "2"])
