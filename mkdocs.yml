@@ -92,6 +92,7 @@ nav:
       - decisions/hands-and-physical-numbers.md
       - decisions/generated-hand-links.md
       - decisions/hand-file-round-trip.md
+      - decisions/hand-design.md
       - decisions/contact-parameters.md
       - decisions/starting-state-and-moves.md
       - decisions/redundant-fingers.md

@@ -12,7 +12,7 @@ from pydrake.systems.framework import DiagramBuilder
 from rolldrake.analysis.grasp import load_grasp
 from rolldrake.cli import main
 from rolldrake.simulation.plant.hand_file import hand_sdf
-from rolldrake.simulation.runs.builders import add_plant_with_hand_and_objects
+from rolldrake.simulation.runs.builders import add_plant_with_hand_and_objects, generated_designs
 from rolldrake.simulation.scenario import Scenario
 
 CASES = [("models/grasps/fig3c.yaml", 2), ("models/grasps/fig3c.yaml", 3), ("models/grasps/disc3.yaml", 2)]
@@ -37,24 +37,31 @@ def test_exported_hand_is_the_generated_plant(tmp_path, grasp_path, joints):
 
 
 @pytest.mark.parametrize("joints", [2, 3])
-def test_mirrored_fingers_round_trip(tmp_path, monkeypatch, joints):
-    """Fingers whose chain leaves the pad at its far end (none of the shipped grasps gets one)."""
+def test_other_finger_shapes_round_trip(tmp_path, monkeypatch, joints):
+    """Fingers of other shapes than the search picks for disc3 (links turned 0.3 rad from the normal, a longer stem,
+    the contact off the pad's middle) export to the same plant."""
     from rolldrake.simulation.plant import generated_hand as gh
+    from rolldrake.simulation.plant.hand_design import finger_design
 
     grasp_path = "models/grasps/disc3.yaml"
     design = gh.design_hand
 
-    def mirrored(grasp, gen, *a, **k):
+    def reshaped(grasp, gen, *a, **k):
         out = []
         for d, fc in zip(design(grasp, gen, *a, **k), grasp.finger_contacts):
             ob = grasp.objects[fc.object]
             P = ob.position + ob.radius * fc.direction
-            out.append(gh.finger_design(d.name, P, -fc.direction, d.length, d.pad_length, joints, 60.0, True))
+            r = ob.radius
+            dev = [0.3] * (joints - 1)  # rad from the contact normal
+            out.append(finger_design(d.name, P, -fc.direction, d.lengths, dev, 0.9 * r, 0.1 * r, 0.35 * r, r))
         return out
 
-    monkeypatch.setattr(gh, "design_hand", mirrored)
-    designs = mirrored(load_grasp(grasp_path), _gen(joints))
-    assert all(d.mirror for d in designs)
+    monkeypatch.setattr(gh, "design_hand", reshaped)
+    monkeypatch.setattr(gh, "_MEMO", {})  # not a hand remembered from another test
+    sc = Scenario(grasp=grasp_path)
+    sc.generated_hand = _gen(joints)
+    designs = generated_designs(sc, load_grasp(grasp_path))  # through the patched design_hand
+    assert all(np.isclose(d.contact, 0.1 * d.scale) and np.isclose(d.stem, 0.9 * d.scale) for d in designs)
     sdf = tmp_path / "hand.sdf"
     sdf.write_text(hand_sdf(designs, load_grasp(grasp_path), _gen(joints), Scenario().contact))
     _compare_plants(sdf, grasp_path, joints)
@@ -128,22 +135,27 @@ def _track_log(tmp_path, name, argv):
     return np.load(out / "log.npz"), json.loads((out / "summary.json").read_text())
 
 
-def test_track_with_the_exported_hand_is_the_generated_run(tmp_path):
-    """0.2 s of a 1 mm move of Fig. 3(c) (point contact): every logged array
-    (states, torques, contact forces, internal forces) is the same with the
-    generated hand and with its file. At t = 0 the pads touch their discs at
-    distance exactly 0, so a 1e-16 difference in a frame would change the
-    first step's contact set (it did: final errors 1.2e-5 apart)."""
-    grasp_path = "models/grasps/fig3c.yaml"
+def test_track_with_the_exported_hand_gives_the_generated_result(tmp_path):
+    """Final errors after 0.2 s of a 2 mm move agree within 6e-6 (measured with the designed hand of
+    docs/decisions/hand-design.md: 3.0e-6 in disc.x; 5.8e-7 with the earlier fixed shape). Not bit for bit:
+    at t = 0 each pad touches its disc at distance 0, and sdformat's round-off (1e-16 m in the frames)
+    decides whether a pad is in the first step's contact set. With the fixed shape the exported hand's
+    run was the generated hand's with the disc 1e-16 m higher to 3e-18; with the designed hand that
+    run differs from both by as much as they differ from each other (measured 1.8e-6 m in disc.x,
+    7.7e-6 rad in disc.phi): the knife edge is there, but the 1e-16 m shift does not land on its other
+    side alone."""
+    grasp_path = "models/grasps/disc3.yaml"
     sdf = _export(tmp_path, grasp_path, 2)
-    gen, sg = _track_log(tmp_path, "gen", ["--grasp", grasp_path, "--joints", "2"])
-    exp, se = _track_log(tmp_path, "exp", ["--grasp", grasp_path, "--hand", str(sdf)])
-    assert sg["failure"] is None and se["failure"] is None
-    assert len(gen["t"]) > 10 and gen.files == exp.files
-    for k in gen.files:
-        nan = gen[k].dtype.kind == "f"  # slip speed is NaN while a contact is open
-        assert np.array_equal(gen[k], exp[k], equal_nan=nan), k  # exact: the same plant to the bit
-    assert sg["final_error"] == se["final_error"]  # exact: the same plant to the bit
+    gen = _final_error(tmp_path, "gen", ["--grasp", grasp_path, "--joints", "2"])
+    exp = _final_error(tmp_path, "exp", ["--grasp", grasp_path, "--hand", str(sdf)])
+    shifted = tmp_path / "disc3_up.yaml"
+    shifted.write_text(Path(grasp_path).read_text().replace("position: [0.0, 0.0]", "position: [0.0, 1.0e-16]"))
+    up = _final_error(tmp_path, "up", ["--grasp", str(shifted), "--joints", "2"])
+    assert gen.keys() == exp.keys() == up.keys()
+    for k in gen:
+        tol = 2e-5 if k.endswith(".phi") else 6e-6  # rad, m: measured up to 7.7e-6 rad and 3.0e-6 m
+        assert abs(gen[k]) < 1e-5 and abs(gen[k] - exp[k]) < tol, (k, gen[k], exp[k])
+        assert abs(up[k] - exp[k]) < tol, (k, up[k], exp[k])
 
 
 @pytest.mark.parametrize(
@@ -169,11 +181,11 @@ def test_unwritable_out_is_one_line(tmp_path, capsys):
 
 
 def test_no_hand_is_the_generators_one_line(tmp_path, capsys):
-    grasp = tmp_path / "close.yaml"  # two pads 1.5 radii long 30 deg apart on one disc overlap
+    grasp = tmp_path / "close.yaml"  # two contacts 10 deg apart on one disc: their pads overlap
     grasp.write_text(
         "dimension: 2\nfriction: 0.5\nobjects:\n  - {name: disc, radius: 0.1, mass: 1.0, position: [0.0, 0.0]}\n"
         "finger_contacts:\n  - {finger: f1, object: disc, angle_deg: 90}\n"
-        "  - {finger: f2, object: disc, angle_deg: 120}\n  - {finger: f3, object: disc, angle_deg: 270}\n"
+        "  - {finger: f2, object: disc, angle_deg: 100}\n  - {finger: f3, object: disc, angle_deg: 270}\n"
     )
     assert main(["hand", str(grasp), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err

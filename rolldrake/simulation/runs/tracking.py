@@ -118,7 +118,7 @@ def build_zeta_run(
     zeta = report.motion.zeta
     check_zeta_names(sc, zeta)
     builder = DiagramBuilder()
-    plant, scene_graph, hand = add_plant_with_hand_and_objects(builder, sc, grasp, customize=customize)
+    plant, scene_graph, hand = add_plant_with_hand_and_objects(builder, sc, grasp, customize=customize, report=report)
     zeta_nominal = report.motion.E_B @ np.concatenate([np.r_[o.position, 0.0] for o in grasp.objects])
     if workspace and not force:
         require_workspace(sc, hand, grasp, zeta, zeta_nominal)
