@@ -1,9 +1,9 @@
-"""`rolldrake hand`: the exported SDF hand is the generated one (same
-joints, limits, inertias, pads, friction) and `track --hand` reads it back
-with the same result; bad input is one line, exit 2."""
+"""`rolldrake hand`: the exported SDF hand is the generated one to the bit
+(same joints, limits, frames, inertias, pads, friction), `track --hand`
+reads it back with the same run to the bit, and DIR/hand.html shows it in
+Meshcat; bad input is one line, exit 2."""
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,8 +16,6 @@ from rolldrake.simulation.runs.builders import add_plant_with_hand_and_objects, 
 from rolldrake.simulation.scenario import Scenario
 
 CASES = [("models/grasps/fig3c.yaml", 2), ("models/grasps/fig3c.yaml", 3), ("models/grasps/disc3.yaml", 2)]
-#: The two plants differ only by sdformat's round-off (its poses are quaternions): frames to 1e-15.
-FRAME_TOL = 1e-15
 
 
 def _plant(grasp_path, joints, hand=""):
@@ -75,8 +73,14 @@ def _gen(joints):
     return GeneratedHand(joints=joints)
 
 
+def _pose(frame):
+    return frame.GetFixedPoseInBodyFrame().GetAsMatrix34()
+
+
 def _compare_plants(sdf, grasp_path, joints):
-    """The plant from the file has the generated plant's joints, limits, inertias, pads and friction."""
+    """The plant from the file has the generated plant's joints, limits, joint
+    frames, inertias, pads and friction, to the bit (the generated hand is
+    built with the parser's arithmetic, `sdf_pose`)."""
     pa, sa, ha = _plant(grasp_path, joints)
     pb, sb, hb = _plant(grasp_path, joints, str(sdf))
     assert (pa.num_positions(), pa.num_velocities(), pa.num_actuators()) == (
@@ -86,70 +90,76 @@ def _compare_plants(sdf, grasp_path, joints):
     )
     assert np.array_equal(ha.actuated_v, hb.actuated_v)
     ca, cb = pa.CreateDefaultContext(), pb.CreateDefaultContext()
+    assert np.array_equal(pa.GetPositions(ca), pb.GetPositions(cb))  # exact: both default to zero joint angles
     ia, ib = sa.model_inspector(), sb.model_inspector()
     for fa, fb in zip(ha.fingers, hb.fingers):
         assert fa.joints == fb.joints and len(fa.joints) == joints
         assert np.array_equal(fa.q, fb.q) and np.array_equal(fa.v, fb.v)
-        assert np.array_equal(fa.q_lower, fb.q_lower) and np.array_equal(fa.q_upper, fb.q_upper)
-        assert np.array_equal(fa.q_nominal, fb.q_nominal)
-        np.testing.assert_allclose(fb.base, fa.base, atol=FRAME_TOL)
-        d = fb.links - fa.links
-        d[:, 2] = (d[:, 2] + np.pi) % (2 * np.pi) - np.pi  # a pad turned by pi or -pi
-        np.testing.assert_allclose(d, 0.0, atol=FRAME_TOL)
-        np.testing.assert_allclose(fb.pad, fa.pad, atol=FRAME_TOL)
+        assert np.array_equal(fa.q_lower, fb.q_lower) and np.array_equal(fa.q_upper, fb.q_upper)  # exact: repr
+        assert np.array_equal(fa.q_nominal, fb.q_nominal)  # exact: from the same limits
+        assert np.array_equal(fa.base, fb.base) and np.array_equal(fa.links, fb.links)  # exact: the same frames
+        assert fa.pad == fb.pad  # exact: the same pad box and pose
+        inst_a, inst_b = fa.distal.model_instance(), fb.distal.model_instance()
         for k in range(joints):
             name = f"link{k + 1}"
-            ba = pa.GetBodyByName(name, fa.distal.model_instance())
-            bb = pb.GetBodyByName(name, fb.distal.model_instance())
-            Ma = ba.CalcSpatialInertiaInBodyFrame(ca).CopyToFullMatrix6()
-            Mb = bb.CalcSpatialInertiaInBodyFrame(cb).CopyToFullMatrix6()
-            np.testing.assert_allclose(Mb, Ma, rtol=1e-12, atol=1e-18)
+            ja, jb = pa.GetJointByName(f"j{k + 1}", inst_a), pb.GetJointByName(f"j{k + 1}", inst_b)
+            assert np.array_equal(
+                _pose(ja.frame_on_parent()), _pose(jb.frame_on_parent())
+            )  # exact: parser's arithmetic
+            assert np.array_equal(_pose(ja.frame_on_child()), _pose(jb.frame_on_child()))  # exact: parser's arithmetic
+            Ma = pa.GetBodyByName(name, inst_a).CalcSpatialInertiaInBodyFrame(ca).CopyToFullMatrix6()
+            Mb = pb.GetBodyByName(name, inst_b).CalcSpatialInertiaInBodyFrame(cb).CopyToFullMatrix6()
+            assert np.array_equal(Ma, Mb)  # exact: the inertia from the written moments, as the parser makes it
         (ga,) = pa.GetCollisionGeometriesForBody(fa.distal)
         (gb,) = pb.GetCollisionGeometriesForBody(fb.distal)
         sha, shb = ia.GetShape(ga), ib.GetShape(gb)
-        assert (sha.width(), sha.depth(), sha.height()) == (shb.width(), shb.depth(), shb.height())
-        np.testing.assert_allclose(
-            ib.GetPoseInFrame(gb).GetAsMatrix4(), ia.GetPoseInFrame(ga).GetAsMatrix4(), atol=1e-15
-        )
+        assert (sha.width(), sha.depth(), sha.height()) == (shb.width(), shb.depth(), shb.height())  # exact: repr
+        Xa, Xb = ia.GetPoseInFrame(ga).GetAsMatrix4(), ib.GetPoseInFrame(gb).GetAsMatrix4()
+        assert np.array_equal(Xa, Xb)  # exact: parser's arithmetic
         pra, prb = ia.GetProximityProperties(ga), ib.GetProximityProperties(gb)
         fr = [p.GetProperty("material", "coulomb_friction") for p in (pra, prb)]
         assert (
             fr[0].dynamic_friction() == fr[1].dynamic_friction() and fr[0].static_friction() == fr[1].static_friction()
-        )
+        )  # exact: repr
         for key in ("point_contact_stiffness", "hunt_crossley_dissipation"):
-            assert pra.GetProperty("material", key) == prb.GetProperty("material", key)
+            assert pra.GetProperty("material", key) == prb.GetProperty("material", key)  # exact: repr
         # rigid hydroelastic in both (the compliance type's value has no Python binding)
         assert sorted(pra.GetGroupNames()) == sorted(prb.GetGroupNames())
         assert sorted(pra.GetPropertiesInGroup("hydroelastic")) == sorted(prb.GetPropertiesInGroup("hydroelastic"))
 
 
-def _final_error(tmp_path, name, argv):
+def _track_log(tmp_path, name, argv, extra):
     out = tmp_path / name
-    assert main(["track", *argv, "--duration", "0.2", "--move", "disc.x=0.002", "--out", str(out)]) == 0
-    return json.loads((out / "summary.json").read_text())["final_error"]
+    assert main(["track", *argv, "--duration", "0.2", *extra, "--out", str(out)]) == 0
+    return np.load(out / "log.npz"), json.loads((out / "summary.json").read_text())
 
 
-def test_track_with_the_exported_hand_gives_the_generated_result(tmp_path):
-    """Final errors after 0.2 s of a 2 mm move agree within 6e-6 (measured with the designed hand of
-    docs/decisions/hand-design.md: 3.0e-6 in disc.x; 5.8e-7 with the earlier fixed shape). Not bit for bit:
-    at t = 0 each pad touches its disc at distance 0, and sdformat's round-off (1e-16 m in the frames)
-    decides whether a pad is in the first step's contact set. With the fixed shape the exported hand's
-    run was the generated hand's with the disc 1e-16 m higher to 3e-18; with the designed hand that
-    run differs from both by as much as they differ from each other (measured 1.8e-6 m in disc.x,
-    7.7e-6 rad in disc.phi): the knife edge is there, but the 1e-16 m shift does not land on its other
-    side alone."""
-    grasp_path = "models/grasps/disc3.yaml"
+@pytest.mark.parametrize(
+    "grasp_path,extra",
+    [
+        ("models/grasps/fig3c.yaml", ["--contact", "point", "--move", "left.x=0.001"]),
+        ("models/grasps/disc3.yaml", ["--move", "disc.x=0.002"]),
+    ],
+)
+def test_track_with_the_exported_hand_is_the_generated_run(tmp_path, grasp_path, extra):
+    """0.2 s of a move (Fig. 3(c), point contact; disc3 with the scenario's
+    contact): every logged array (states, torques, contact forces, internal
+    forces) is the same with the generated hand and with its file. At t = 0
+    the pads touch their discs at distance exactly 0, so a 1e-16 difference
+    in a frame changes the first step's contact set: before the designed
+    hand was built with the parser's arithmetic, disc3's final errors were
+    3.0e-6 m apart (fixed-shape fingers, Fig. 3(c): 1.2e-5)."""
     sdf = _export(tmp_path, grasp_path, 2)
-    gen = _final_error(tmp_path, "gen", ["--grasp", grasp_path, "--joints", "2"])
-    exp = _final_error(tmp_path, "exp", ["--grasp", grasp_path, "--hand", str(sdf)])
-    shifted = tmp_path / "disc3_up.yaml"
-    shifted.write_text(Path(grasp_path).read_text().replace("position: [0.0, 0.0]", "position: [0.0, 1.0e-16]"))
-    up = _final_error(tmp_path, "up", ["--grasp", str(shifted), "--joints", "2"])
-    assert gen.keys() == exp.keys() == up.keys()
-    for k in gen:
-        tol = 2e-5 if k.endswith(".phi") else 6e-6  # rad, m: measured up to 7.7e-6 rad and 3.0e-6 m
-        assert abs(gen[k]) < 1e-5 and abs(gen[k] - exp[k]) < tol, (k, gen[k], exp[k])
-        assert abs(up[k] - exp[k]) < tol, (k, up[k], exp[k])
+    gen, sg = _track_log(tmp_path, "gen", ["--grasp", grasp_path, "--joints", "2"], extra)
+    exp, se = _track_log(tmp_path, "exp", ["--grasp", grasp_path, "--hand", str(sdf)], extra)
+    assert sg["failure"] is None and se["failure"] is None
+    assert len(gen["t"]) > 10 and gen.files == exp.files
+    for k in gen.files:
+        nan = gen[k].dtype.kind == "f"  # slip speed is NaN while a contact is open
+        assert np.array_equal(gen[k], exp[k], equal_nan=nan), k  # exact: the same plant to the bit
+    assert sg["final_error"] == se["final_error"]  # exact: the same plant to the bit
+    for k, e in sg["final_error"].items():
+        assert abs(e) < 1e-5, (k, e)  # the move is tracked: the design's test measured |error| < 1e-5 (m, rad)
 
 
 @pytest.mark.parametrize(

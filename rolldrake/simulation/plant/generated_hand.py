@@ -4,10 +4,12 @@ chosen for clearance, conditioning of J_F and joint limits over the motion,
 docs/decisions/hand-design.md) and built with the plant's API from the
 grasp's numbers (`add_generated_hand`)."""
 
+from dataclasses import dataclass
+
 import numpy as np
 from pydrake.geometry import Box, Cylinder
 from pydrake.math import RigidTransform
-from pydrake.multibody.tree import FixedOffsetFrame, RevoluteJoint, SpatialInertia
+from pydrake.multibody.tree import FixedOffsetFrame, RevoluteJoint, RotationalInertia, SpatialInertia
 
 from rolldrake.analysis.grasp import Grasp
 from rolldrake.inputs.errors import InputError
@@ -30,16 +32,20 @@ from rolldrake.simulation.plant.objects import (
     pad_friction_for,
     proximity,
 )
+from rolldrake.simulation.plant.sdf_pose import GzPose, planar_pose, resolve, root_pose
 from rolldrake.simulation.plant.workspace import finger_path, motion_samples, zeta_desired
 
 __all__ = [
     "GeneratedHand",
     "FingerDesign",
+    "LinkLayout",
     "Motion",
     "add_generated_hand",
     "design_for",
     "design_hand",
+    "finger_layout",
     "hand_measures",
+    "layout_frames",
     "pad_friction",
 ]
 
@@ -55,23 +61,95 @@ def pad_friction(d: FingerDesign, fc, mu_o: float) -> float:
     return mu_pad
 
 
-def link_geometry(d: FingerDesign, k: int):
-    """Link k's length, width (in the plane) and the pose of its box centre in its body frame."""
-    distal = k == len(d.q) - 1
-    Lk = d.pad_length if distal else d.lengths[k]
-    w = d.pad_width if distal else d.link_width
-    return Lk, w, RigidTransform([Lk / 2, -w / 2 if distal else 0.0, 0.0])
+@dataclass(frozen=True)
+class LinkLayout:
+    """One link of a designed finger as both builds use it (`finger_layout`):
+    its `<pose>` (x, y, yaw) relative to the previous link (the model frame
+    for link 1), its joint's pose (x, y, yaw) in the link (None: the link
+    frame), joint limits, the inertia's centre (x, y) and moments about it,
+    the visuals (name, centre, box size, colour) and the pad's collision box
+    (centre, size; None but on the distal link)."""
+
+    name: str
+    pose: tuple[float, float, float]
+    joint_pose: tuple[float, float, float] | None
+    limits: tuple[float, float]
+    mass: float
+    centre: tuple[float, float]
+    moments: tuple[float, float, float]
+    visuals: tuple[tuple[str, tuple[float, float], tuple[float, float, float], list[float]], ...]
+    collision: tuple[tuple[float, float], tuple[float, float, float]] | None
 
 
-def distal_joint_pose(d: FingerDesign) -> RigidTransform:
-    """The distal joint's frame in the pad frame: `stem` behind the contact, x along the stem towards the pad."""
-    return pose([d.contact, -d.stem], np.pi / 2)
+def finger_layout(d: FingerDesign, link_mass: float) -> list[LinkLayout]:
+    """The numbers of finger d's links that `add_generated_hand` builds the
+    plant from and `hand_file.hand_sdf` writes (docs/decisions/hand-file-round-trip.md):
+    proximal link frames at their joint with x along the link; the distal
+    link's frame is the pad frame, its joint `stem` behind the contact with x
+    along the stem towards the pad (pose (contact, -stem, pi/2) in the pad
+    frame, so the pad frame sits at (stem, contact, -pi/2) from the previous
+    link's tip); its inertia is the pad's box, its visuals the pad and the stem."""
+    s, depth = len(d.q), d.thickness
+    links = []
+    for k in range(s):
+        distal = k == s - 1
+        Lk = d.pad_length if distal else float(d.lengths[k])
+        w = d.pad_width if distal else d.link_width
+        if k == 0:  # joint 1 at the base, at zero joint angle
+            pose = (float(d.o[0][0]), float(d.o[0][1]), float(d.a[0] - d.q[0]))
+        elif distal:
+            pose = (float(d.lengths[k - 1] + d.stem), float(d.contact), -np.pi / 2)
+        else:
+            pose = (float(d.lengths[k - 1]), 0.0, 0.0)
+        I_ = SpatialInertia.SolidBoxWithMass(link_mass, Lk, w, depth).CalcRotationalInertia().get_moments()
+        if distal:
+            stem = max(d.stem - d.pad_depth, 1e-6)  # from the joint to the back of the pad's box
+            visuals = (
+                ("pad_visual", (Lk / 2, -w / 2), (Lk, w, 1.5 * depth), PAD_COLOR),
+                ("stem_visual", (d.contact, -d.pad_depth - stem / 2), (d.link_width, stem, depth), LINK_COLOR),
+            )
+        else:
+            visuals = ((f"link{k + 1}_visual", (Lk / 2, 0.0), (Lk, w, depth), LINK_COLOR),)
+        links.append(
+            LinkLayout(
+                name=f"link{k + 1}",
+                pose=pose,
+                joint_pose=(float(d.contact), float(-d.stem), np.pi / 2) if distal else None,
+                limits=(float(d.q[k] - LIMIT_SPAN), float(d.q[k] + LIMIT_SPAN)),
+                mass=link_mass,
+                centre=(Lk / 2, -w / 2 if distal else 0.0),
+                moments=tuple(float(m) for m in I_),
+                visuals=visuals,
+                collision=((Lk / 2, -d.pad_depth / 2), (Lk, d.pad_depth, 1.5 * depth)) if distal else None,
+            )
+        )
+    return links
 
 
-def stem_geometry(d: FingerDesign):
-    """The stem's visual box (length from the joint to the back of the pad's box) and its centre in the pad frame."""
-    length = max(d.stem - d.pad_depth, 1e-6)
-    return (d.link_width, length), RigidTransform([d.contact, -d.pad_depth - length / 2, 0.0])
+def layout_frames(links: list[LinkLayout]):
+    """Per link, (X_PJ, X_CJ, X_LVs, X_LG, M_BBo_B) as Drake's SDFormat parser
+    computes them from the file `hand_file.hand_sdf` writes (`sdf_pose`): the
+    joint frame on the parent (on the world for joint 1; None: the parent's
+    body frame), on the child, the visuals' and the collision's poses in the
+    link (X_LG None without collision) and the spatial inertia."""
+    out = []
+    edges: list = []  # pose-graph edges from the model frame to the previous link, last first
+    for k, lk in enumerate(links):
+        link = [planar_pose(*lk.pose), *edges]
+        joint = [planar_pose(*lk.joint_pose) if lk.joint_pose else GzPose(), *link]
+        X_CJ = resolve(joint, link)
+        X_PJ = RigidTransform().multiply(resolve(joint, [])) if k == 0 else resolve(joint, edges)
+        if X_PJ.IsExactlyIdentity():
+            X_PJ = None
+        in_link = root_pose(link).inverse() * root_pose(link)  # sdf::SemanticPose::Resolve of a visual
+        X_BBi = planar_pose(*lk.centre).rigid_transform()  # <inertial><pose>
+        I_Bi = RotationalInertia(*lk.moments, 0.0, 0.0, 0.0)
+        M = SpatialInertia.MakeFromCentralInertia(lk.mass, X_BBi.translation(), I_Bi.ReExpress(X_BBi.rotation()))
+        X_LVs = [(in_link * planar_pose(*v[1])).rigid_transform() for v in lk.visuals]
+        X_LG = (in_link * planar_pose(*lk.collision[0])).rigid_transform() if lk.collision else None
+        out.append((X_PJ, X_CJ, X_LVs, X_LG, M))
+        edges = link
+    return out
 
 
 def add_generated_hand(
@@ -79,50 +157,44 @@ def add_generated_hand(
 ):
     """Add the designed fingers (`design_for`) to the plant: model instance `hand::<finger>`,
     revolute joints j1..js about z with actuators (limits nominal +-
-    LIMIT_SPAN), links with box visuals (the distal link: the pad and its
-    stem; its inertia is the pad's box), the pad (the distal link's only
-    collision geometry) with the friction that combines with the objects' to
-    the grasp's coefficient."""
+    LIMIT_SPAN, no default angle: the file cannot hold one), links with box
+    visuals (the distal link: the pad and its stem; its inertia is the pad's
+    box), the pad (the distal link's only collision geometry) with the
+    friction that combines with the objects' to the grasp's coefficient.
+    Frames and inertias are those the hand's SDF file parses to (`layout_frames`)."""
     mu_o = object_friction(grasp)
     for d, fc in zip(designs, grasp.finger_contacts):
         inst = plant.AddModelInstance(f"hand::{d.name}")
-        s, depth = len(d.q), d.thickness
         mu_pad = pad_friction(d, fc, mu_o)
-        parent = plant.AddFrame(
-            FixedOffsetFrame(f"{d.name}_base", plant.world_frame(), pose(d.o[0], d.a[0] - d.q[0]), inst)
-        )
         plant.RegisterVisualGeometry(
             plant.world_body(),
             pose(d.o[0], 0.0),
-            Cylinder(1.5 * d.link_width, 1.5 * depth),
+            Cylinder(1.5 * d.link_width, 1.5 * d.thickness),
             f"{d.name}_base_visual",
             [0.3, 0.3, 0.3, 1.0],
         )
-        for k in range(s):
-            distal = k == s - 1
-            Lk, w, centre = link_geometry(d, k)
-            inertia = SpatialInertia.SolidBoxWithMass(gen.link_mass, Lk, w, depth).Shift(-centre.translation())
-            body = plant.AddRigidBody(f"link{k + 1}", inst, inertia)
-            # link frames sit at their joint, x along the link; the distal one is the pad frame
-            X_body_joint = distal_joint_pose(d) if distal else RigidTransform()
-            child = plant.AddFrame(FixedOffsetFrame(f"link{k + 1}_joint", body.body_frame(), X_body_joint, inst))
+        layout = finger_layout(d, gen.link_mass)
+        parent_body = plant.world_body()
+        for k, (lk, (X_PJ, X_CJ, X_LVs, X_LG, M)) in enumerate(zip(layout, layout_frames(layout))):
+            body = plant.AddRigidBody(lk.name, inst, M)
+            parent = (
+                parent_body.body_frame()
+                if X_PJ is None
+                else plant.AddFrame(
+                    FixedOffsetFrame(
+                        f"{d.name}_base" if k == 0 else f"link{k}_tip", parent_body.body_frame(), X_PJ, inst
+                    )
+                )
+            )
+            child = plant.AddFrame(FixedOffsetFrame(f"{lk.name}_joint", body.body_frame(), X_CJ, inst))
             joint = plant.AddJoint(RevoluteJoint(f"j{k + 1}", parent, child, [0.0, 0.0, 1.0]))
-            joint.set_position_limits([d.q[k] - LIMIT_SPAN], [d.q[k] + LIMIT_SPAN])
-            joint.set_default_angle(d.q[k])
+            joint.set_position_limits([lk.limits[0]], [lk.limits[1]])
             plant.AddJointActuator(f"j{k + 1}", joint)
-            if distal:
-                plant.RegisterVisualGeometry(body, centre, Box(Lk, w, 1.5 * depth), "pad_visual", PAD_COLOR)
-                (sw, sl), X_stem = stem_geometry(d)
-                plant.RegisterVisualGeometry(body, X_stem, Box(sw, sl, depth), "stem_visual", LINK_COLOR)
-                behind = RigidTransform([Lk / 2, -d.pad_depth / 2, 0.0])
-                plant.RegisterCollisionGeometry(
-                    body, behind, Box(Lk, d.pad_depth, 1.5 * depth), "pad", proximity(contact, mu_pad)
-                )
-            else:
-                plant.RegisterVisualGeometry(body, centre, Box(Lk, w, depth), f"link{k + 1}_visual", LINK_COLOR)
-                parent = plant.AddFrame(
-                    FixedOffsetFrame(f"link{k + 1}_tip", body.body_frame(), RigidTransform([Lk, 0.0, 0.0]), inst)
-                )
+            for (name, _, size, color), X_LV in zip(lk.visuals, X_LVs):
+                plant.RegisterVisualGeometry(body, X_LV, Box(*size), name, color)
+            if lk.collision:
+                plant.RegisterCollisionGeometry(body, X_LG, Box(*lk.collision[1]), "pad", proximity(contact, mu_pad))
+            parent_body = body
     return designs
 
 

@@ -1,14 +1,16 @@
 """A generated hand kept as an SDF file (`rolldrake hand`): the fingers of
-`generated_hand.design_hand` written with the numbers `add_generated_hand`
-gives the plant, so that the plant parsed from the file is the same
-multibody system (same bodies, joints and actuators in the same order, same
-inertias, joint limits, pad geometry and proximity properties).
+`generated_hand.design_hand` written from the same per-link numbers
+(`generated_hand.finger_layout`) that `add_generated_hand` builds the plant
+from, with the parser's arithmetic, so that the plant parsed from the file
+is the same multibody system to the bit (same bodies, joints and actuators
+in the same order, joint frames, inertias, joint limits, pad geometry and
+proximity properties; docs/decisions/hand-file-round-trip.md).
 
 Each finger is a nested model `hand::<finger>` whose first joint's parent is
 the world (a link `base` welded to it carries only the base's visual); link
 k's pose at zero joint angles is written relative to link k-1 (the joint at
 link k-1's tip); the distal joint sits at the stem's foot behind the
-contact (`generated_hand.distal_joint_pose`). The nominal posture is the middle of the joint limits
+contact (`generated_hand.finger_layout`). The nominal posture is the middle of the joint limits
 (docs/decisions/hands-and-physical-numbers.md), nominal +- LIMIT_SPAN as in
 the generated hand (SDF 1.9 has no default joint angle; a run starts from
 the pad-tangent posture nearest the nominal one, `initial.py`). Only
@@ -18,12 +20,9 @@ has none; Drake filters the bodies a joint connects in both).
 
 from __future__ import annotations
 
-import numpy as np
-from pydrake.multibody.tree import SpatialInertia
-
 from rolldrake.analysis.grasp import Grasp
-from rolldrake.simulation.plant.generated_hand import distal_joint_pose, link_geometry, pad_friction, stem_geometry
-from rolldrake.simulation.plant.hand_design import LIMIT_SPAN, LINK_COLOR, PAD_COLOR, FingerDesign, GeneratedHand
+from rolldrake.simulation.plant.generated_hand import LinkLayout, finger_layout, pad_friction
+from rolldrake.simulation.plant.hand_design import FingerDesign, GeneratedHand
 from rolldrake.simulation.plant.objects import ContactParameters, object_friction
 
 
@@ -45,15 +44,14 @@ def _color(rgba) -> str:
     return f"<material><diffuse>{' '.join(num(c) for c in rgba)}</diffuse></material>"
 
 
-def _inertial(mass: float, size, centre) -> list[str]:
-    """The box inertia `add_generated_hand` gives a link (about its centre)."""
-    M = SpatialInertia.SolidBoxWithMass(mass, *size)
-    I_ = M.CalcRotationalInertia().CopyToFullMatrix3()
+def _inertial(lk: LinkLayout) -> list[str]:
+    """The link's inertia about its centre, as `add_generated_hand` builds it."""
+    ixx, iyy, izz = lk.moments
     return [
         "<inertial>",
-        f"  {_pose(*centre)}",
-        f"  <mass>{num(mass)}</mass>",
-        f"  <inertia><ixx>{num(I_[0, 0])}</ixx><iyy>{num(I_[1, 1])}</iyy><izz>{num(I_[2, 2])}</izz>"
+        f"  {_pose(*lk.centre)}",
+        f"  <mass>{num(lk.mass)}</mass>",
+        f"  <inertia><ixx>{num(ixx)}</ixx><iyy>{num(iyy)}</iyy><izz>{num(izz)}</izz>"
         "<ixy>0</ixy><ixz>0</ixz><iyz>0</iyz></inertia>",
         "</inertial>",
     ]
@@ -75,7 +73,7 @@ def _proximity(contact: ContactParameters, mu: float) -> list[str]:
 
 def finger_sdf(d: FingerDesign, mu_pad: float, gen: GeneratedHand, contact: ContactParameters) -> list[str]:
     """The nested model of one finger (lines, unindented)."""
-    s, depth = len(d.q), d.thickness
+    depth = d.thickness
     lines = [
         f'<model name="{d.name}">',
         '  <link name="base">',  # welded to the world: the generated hand's base cylinder (visual only)
@@ -88,53 +86,34 @@ def finger_sdf(d: FingerDesign, mu_pad: float, gen: GeneratedHand, contact: Cont
         "  </link>",
         '  <joint name="base_weld" type="fixed"><parent>world</parent><child>base</child></joint>',
     ]
-    J = distal_joint_pose(d)  # the distal joint's frame in the pad frame
-    J_xy, J_yaw = J.translation()[:2], np.arctan2(J.rotation().matrix()[1, 0], J.rotation().matrix()[0, 0])
-    for k in range(s):
-        distal = k == s - 1
-        Lk, w, centre_X = link_geometry(d, k)
-        centre = tuple(centre_X.translation()[:2])
-        body = [f'<link name="link{k + 1}">']
-        if k == 0:  # joint 1 at the base frame, at zero joint angle
-            body.append("  " + _pose(d.o[0][0], d.o[0][1], d.a[0] - d.q[0]))
-        elif distal:  # the pad frame is the joint frame (at link k's tip) times the inverse of J
-            Ji = J.inverse()
-            yaw = np.arctan2(Ji.rotation().matrix()[1, 0], Ji.rotation().matrix()[0, 0])
-            t = Ji.translation()
-            body.append("  " + _pose(d.lengths[k - 1] + t[0], t[1], yaw, relative_to=f"link{k}"))
-        else:
-            body.append("  " + _pose(d.lengths[k - 1], 0.0, 0.0, relative_to=f"link{k}"))
-        body += ["  " + line for line in _inertial(gen.link_mass, (Lk, w, depth), centre)]
-        name, vis = ("pad_visual", (Lk, w, 1.5 * depth)) if distal else (f"link{k + 1}_visual", (Lk, w, depth))
-        body += [
-            f'  <visual name="{name}">',
-            f"    {_pose(*centre)}",
-            f"    {_box(vis)}",
-            f"    {_color(PAD_COLOR if distal else LINK_COLOR)}",
-            "  </visual>",
-        ]
-        if distal:
-            (sw, sl), X_stem = stem_geometry(d)
+    for k, lk in enumerate(finger_layout(d, gen.link_mass)):
+        rel = None if k == 0 else f"link{k}"  # link 1 in the model frame, joint 1 at zero joint angle
+        body = [f'<link name="{lk.name}">', "  " + _pose(*lk.pose, relative_to=rel)]
+        body += ["  " + line for line in _inertial(lk)]
+        for name, centre, size, color in lk.visuals:
             body += [
-                '  <visual name="stem_visual">',
-                f"    {_pose(*X_stem.translation()[:2])}",
-                f"    {_box((sw, sl, depth))}",
-                f"    {_color(LINK_COLOR)}",
+                f'  <visual name="{name}">',
+                f"    {_pose(*centre)}",
+                f"    {_box(size)}",
+                f"    {_color(color)}",
                 "  </visual>",
+            ]
+        if lk.collision:
+            body += [
                 '  <collision name="pad">',
-                f"    {_pose(Lk / 2, -d.pad_depth / 2)}",
-                f"    {_box((Lk, d.pad_depth, 1.5 * depth))}",
+                f"    {_pose(*lk.collision[0])}",
+                f"    {_box(lk.collision[1])}",
                 *("    " + line for line in _proximity(contact, mu_pad)),
                 "  </collision>",
             ]
         body.append("</link>")
-        joint_pose = [f"  {_pose(J_xy[0], J_xy[1], J_yaw)}"] if distal else []
-        lo, hi = d.q[k] - LIMIT_SPAN, d.q[k] + LIMIT_SPAN
+        joint_pose = [f"  {_pose(*lk.joint_pose)}"] if lk.joint_pose else []
+        lo, hi = lk.limits
         body += [
             f'<joint name="j{k + 1}" type="revolute">',
             *joint_pose,
             f"  <parent>{'world' if k == 0 else f'link{k}'}</parent>",
-            f"  <child>link{k + 1}</child>",
+            f"  <child>{lk.name}</child>",
             f"  <axis><xyz>0 0 1</xyz><limit><lower>{num(lo)}</lower><upper>{num(hi)}</upper></limit></axis>",
             "</joint>",
         ]
