@@ -287,7 +287,10 @@ def test_failing_grasps_refused_then_forced(tmp_path, grasp, condition, failure)
         assert out.returncode == 1 and f"FAILED: {failure}" in out.stderr, out.stderr
     else:  # the Ker L mode: the discs roll vertically in opposite directions
         e = __import__("json").loads((tmp_path / "o" / "summary.json").read_text())["final_error"]
-        assert e["left.y"] < -2e-4 and e["right.y"] > 2e-4, e
+        # opposite and equal (the mode's shape, measured 1.8e-5 m each in 0.5 s with the designed hand), and
+        # ten times the position error of a grasp whose fingers determine the objects (Fig. 6: ~1e-6 m)
+        assert e["left.y"] < -1e-5 and e["right.y"] > 1e-5, e
+        assert abs(e["left.y"] + e["right.y"]) < 0.1 * abs(e["left.y"]), e
     assert (tmp_path / "o" / "log.npz").is_file() and (tmp_path / "o" / "tracking.png").is_file()
 
 
@@ -341,9 +344,8 @@ def test_joints_flag_means_a_generated_hand(tmp_path):
 def test_small_light_discs_track_with_the_plain_default_sampling():
     """Section IX's discs (1 cm, 10 g) with a generated hand: Scenario()'s
     plain default evaluates eq. 25 at every plant step and the run tracks;
-    sampled at 250 Hz the left disc's rotation grows until it diverges (at
-    1.0 s with the default squeeze)
-    (docs/decisions/sampling.md)."""
+    with the designed hand it tracks sampled at 250 Hz as well (the earlier
+    fixed-shape hand diverged there at 1.0 s, docs/decisions/sampling.md)."""
     sc = Scenario(grasp=str(GRASPS / "sec9.yaml"), moves=[Move("right.y", 0.001, 0.0, 1.0)], duration=0.2)
     assert sc.control_period == 0.0  # exact: a default value, not computed
     r = simulate_tracking(make_tracking_diagram(sc, None), sc, progress=False)
@@ -352,14 +354,17 @@ def test_small_light_discs_track_with_the_plain_default_sampling():
     assert abs(r.summary["final_error"]["left.phi"]) < 2e-3
     sc.control_period, sc.duration = 0.004, 1.5
     r = simulate_tracking(make_tracking_diagram(sc, None), sc, progress=False)
-    assert r.failure is not None and r.failure.startswith("diverged")
+    assert r.failure is None  # measured: positions within 1.2e-6 m, left.phi 6e-5 rad at 1.5 s
+    assert max(abs(e) for n, e in r.summary["final_error"].items() if not n.endswith("phi")) < 1e-5
+    assert abs(r.summary["final_error"]["left.phi"]) < 1e-3
 
 
 def test_the_default_squeeze_scales_with_the_objects():
     """Scenario()'s squeeze is MIN_NORMAL_PER_KG times the heaviest object's
     mass: 4 N for Fig. 3(c)'s 1 kg discs, 0.04 N for Section IX's 10 g ones,
-    which then follow a 1 mm move and hold it; with Fig. 3(c)'s 4 N they
-    diverge after about 3 s (docs/decisions/sampling.md)."""
+    which then follow a 1 mm move and hold it; with Fig. 3(c)'s 4 N the
+    designed hand still holds them for 3.2 s, but left.phi ends more than ten
+    times further off (docs/decisions/sampling.md)."""
     from rolldrake.simulation.scenario import MIN_NORMAL_PER_KG
 
     assert Scenario().internal_force.min_normal_for(load_grasp(GRASPS / "fig3c.yaml")) == 4.0 == MIN_NORMAL_PER_KG
@@ -369,6 +374,9 @@ def test_the_default_squeeze_scales_with_the_objects():
     assert r.failure is None
     assert max(abs(e) for n, e in r.summary["final_error"].items() if not n.endswith("phi")) < 2e-5
     assert abs(r.summary["final_error"]["left.phi"]) < 1e-3
+    phi_default = abs(r.summary["final_error"]["left.phi"])
     sc.internal_force.min_normal = 4.0
     r = simulate_tracking(make_tracking_diagram(sc, None), sc, progress=False)
-    assert r.failure is not None and r.failure.startswith("diverged")
+    assert r.failure is None
+    # measured 1.1e-2 rad against under 1e-3 with the default squeeze: the squeeze must scale with the objects
+    assert abs(r.summary["final_error"]["left.phi"]) > 10 * phi_default

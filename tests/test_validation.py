@@ -25,12 +25,10 @@ def quick(tmp_path_factory):
     return proc, out
 
 
-#: the verdicts known to fail (docs/decisions/validation-tolerances.md, "Condition 3 threshold"): Table I (c)
-#: has no threshold in the rigid LP (the squeeze raises every normal force) but slips in Drake above about 1.4 g
-KNOWN_FAILURES = {
-    "fig3c (Condition 3 holds): left.y down 2.5 cm, peak 1.5 g; followed (1) or not (0)",
-    "fig3c: threshold peak of the downward move",  # its name goes on with ", LP none vs Drake 1.4 g"
-}
+#: the verdicts known to fail in --quick (docs/decisions/validation-tolerances.md, "Condition 3 threshold"):
+#: none since the designed hands (the fixed-shape hand let Table I (c) slip above about 1.4 g); a row that
+#: starts failing, or one listed here that starts passing, fails the test below
+KNOWN_FAILURES: set[str] = set()
 
 
 def _key(name: str) -> str:
@@ -44,7 +42,8 @@ def test_quick_validation_passes_every_row_but_the_known_failures(quick):
     rows = doc["rows"]
     failed = {_key(r["name"]) for r in rows if r["kind"] == "verdict" and not r["passed"]}
     assert failed == KNOWN_FAILURES, proc.stdout + proc.stderr
-    assert proc.returncode == 1 and proc.stderr.count("FAILED: ") == len(KNOWN_FAILURES)  # a failing verdict: exit 1
+    # exit 1 exactly when a verdict fails, each failure on its own FAILED line
+    assert proc.returncode == (1 if KNOWN_FAILURES else 0) and proc.stderr.count("FAILED: ") == len(KNOWN_FAILURES)
     assert (
         doc["failed"] == len(failed) and doc["passed"] + doc["failed"] == doc["verdicts"] == len(rows) - doc["measured"]
     )
@@ -96,7 +95,6 @@ def test_quick_validation_rows_carry_the_physics(quick):
     assert len(c3) == 6 and flags == [
         "fig3a (Condition 3 fails): left.y down 1.7 cm, peak 1 g; followed (1) or not (0)",
         "fig3a (Condition 3 fails): left.y down 2.5 cm, peak 1.5 g; followed (1) or not (0)",
-        "fig3c (Condition 3 holds): left.y down 2.5 cm, peak 1.5 g; followed (1) or not (0)",
     ]
     (th,) = [r for r in rows if r["name"].startswith("fig3a: threshold")]
     # located, not bracketed: the bisection's bracket is at most C3_RES = 0.025 g wide

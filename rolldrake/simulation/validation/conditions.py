@@ -99,7 +99,9 @@ def _c3_run(name: str, model: str, peak_g: float, duration: float):
     sc = Scenario(
         grasp=f"package://rolldrake/grasps/{name}.yaml", moves=[Move("left.y", delta, C3_START, C3_START + C3_T)]
     )
-    sc.plant.contact_model = model
+    # with fallback: a designed hand's pads that touch each other (rigid boxes) are point contacts, which the
+    # run's checks then report as an unexpected contact, instead of Drake refusing the hydroelastic query
+    sc.plant.contact_model = "hydroelastic_with_fallback" if model == "hydroelastic" else model
     sc.duration, sc.log_period = duration, 0.004
     sc.control_period = sc.internal_force.period = 0.004  # eq. 25 at 250 Hz, the squeeze at every control step
     r = run(sc, force=True)
