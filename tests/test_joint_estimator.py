@@ -246,6 +246,18 @@ def _fixed_camera_diagram(ts, x_true, p_hat0, cam):
     return d, est, camera
 
 
+def _held_still(d, ts, x0, t):
+    """Simulate diagram d with the plant state fixed at x0 and the joints at rest until t; its context."""
+    from pydrake.systems.analysis import Simulator
+
+    sim = Simulator(d)
+    ctx = sim.get_mutable_context()
+    d.get_input_port(0).FixValue(ctx, x0)
+    d.get_input_port(1).FixValue(ctx, np.r_[x0[ts.hand.finger_q], np.zeros(ts.hand.finger_q.size)])
+    sim.AdvanceTo(t)
+    return ctx
+
+
 def test_camera_frames_arrive_late_with_seeded_noise_and_correct_the_estimate(fig6):
     """A camera at 20 Hz, 20 ms late: by t = 0.2505 s the newest frame delivered
     is the one taken at 0.2 s (the one of 0.25 s arrives at 0.27 s), its poses
@@ -253,7 +265,6 @@ def test_camera_frames_arrive_late_with_seeded_noise_and_correct_the_estimate(fi
     deviations. With the joints at rest and the estimate 1 mm and 10 mrad off,
     each of the five frames delivered by then (taken at 0, 0.05, ..., 0.2 s)
     moves it by gain times its error: (1 - gain)^5 of the offset is left."""
-    from pydrake.systems.analysis import Simulator
 
     from rolldrake.simulation.scenario import CameraSpec
 
@@ -263,21 +274,13 @@ def test_camera_frames_arrive_late_with_seeded_noise_and_correct_the_estimate(fi
     p_true = x0[ts.hand.object_q]
     noiseless = CameraSpec(rate=20.0, noise_position=0.0, noise_angle=0.0, latency=0.02, seed=3, gain=0.4)
     d, est, _ = _fixed_camera_diagram(ts, x0, p_true + offset, noiseless)
-    sim = Simulator(d)
-    ctx = sim.get_mutable_context()
-    d.get_input_port(0).FixValue(ctx, x0)
-    d.get_input_port(1).FixValue(ctx, np.r_[x0[ts.hand.finger_q], np.zeros(ts.hand.finger_q.size)])
-    sim.AdvanceTo(0.2505)
+    ctx = _held_still(d, ts, x0, 0.2505)
     p_hat = est.p_hat_output.Eval(est.GetMyContextFromRoot(ctx))
     assert np.allclose(p_hat - p_true, 0.6**5 * offset, rtol=1e-9, atol=1e-15)  # round-off of five corrections
 
     noisy = CameraSpec(rate=20.0, noise_position=2e-4, noise_angle=2e-3, latency=0.02, seed=3, gain=0.4)
     d, est, camera = _fixed_camera_diagram(ts, x0, p_true, noisy)
-    sim = Simulator(d)
-    ctx = sim.get_mutable_context()
-    d.get_input_port(0).FixValue(ctx, x0)
-    d.get_input_port(1).FixValue(ctx, np.r_[x0[ts.hand.finger_q], np.zeros(ts.hand.finger_q.size)])
-    sim.AdvanceTo(0.2505)
+    ctx = _held_still(d, ts, x0, 0.2505)
     frame = camera.frame_output.Eval(camera.GetMyContextFromRoot(ctx))
     draws = np.random.default_rng(3).normal(size=(int(np.ceil(1.0 * 20)) + 2, nB))
     assert frame[0] == pytest.approx(0.2, abs=1e-9)  # the capture time, on the plant's time grid

@@ -6,7 +6,13 @@ import sys
 from pathlib import Path
 
 from rolldrake.cli.errors import writing
-from rolldrake.cli.runs import failure_status, keep_meshcat_open, print_contacts, simulate_and_write
+from rolldrake.cli.runs import (
+    add_sensing_and_force,
+    failure_status,
+    keep_meshcat_open,
+    print_contacts,
+    simulate_and_write,
+)
 
 
 def register(sub) -> None:
@@ -21,19 +27,7 @@ def register(sub) -> None:
         help="theta_dot = J_F^+ C (zeta_d_dot + K (zeta_d - zeta)) instead of eq. 28",
     )
     p.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's)")
-    p.add_argument(
-        "--force",
-        action="store_true",
-        help="simulate a grasp that fails Condition 1 or 3, or moves the workspace check refuses (a joint limit, "
-        "a contact running off its pad, a near-singular or unreachable finger posture)",
-    )
-    p.add_argument(
-        "--sensing",
-        choices=("state", "joints", "camera"),
-        help="what eq. 28 reads zeta from: the simulator's true state, or the finger joints alone "
-        "(rolling integrated from the starting grasp), or the joints corrected by a camera's frames (the "
-        "scenario's camera); default: the scenario's (state)",
-    )
+    add_sensing_and_force(p, "eq. 28")
     p.add_argument("--out", default="out/experiment", help="output directory (default: out/experiment)")
     p.add_argument("--meshcat", action="store_true", help="keep the Meshcat server open after the run")
     p.set_defaults(func=cmd_experiment)

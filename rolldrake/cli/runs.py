@@ -52,3 +52,20 @@ def keep_meshcat_open(args) -> None:
         input("Meshcat is open (replay with its Animation controls); press Enter to quit. ")
     except (KeyboardInterrupt, EOFError):
         print(file=sys.stderr)
+
+
+def add_sensing_and_force(p, reader: str) -> None:
+    """The --sensing and --force flags `track` and `experiment` share; `reader` names what reads zeta."""
+    p.add_argument(
+        "--sensing",
+        choices=("state", "joints", "camera"),
+        help=f"what {reader} reads zeta from: the simulator's true state, or the finger joints alone "
+        "(rolling integrated from the starting grasp), or the joints corrected by a camera's frames (the "
+        "scenario's camera); default: the scenario's (state)",
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="simulate a grasp that fails Condition 1 or 3, or moves the workspace check refuses (a joint limit, "
+        "a contact running off its pad, a near-singular or unreachable finger posture)",
+    )

@@ -8,7 +8,13 @@ from pathlib import Path
 
 from rolldrake.analysis.grasp import GraspError
 from rolldrake.cli.errors import writing
-from rolldrake.cli.runs import failure_status, keep_meshcat_open, print_contacts, simulate_and_write
+from rolldrake.cli.runs import (
+    add_sensing_and_force,
+    failure_status,
+    keep_meshcat_open,
+    print_contacts,
+    simulate_and_write,
+)
 
 
 def register(sub) -> None:
@@ -28,19 +34,7 @@ def register(sub) -> None:
     )
     p.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's)")
     p.add_argument("--contact", choices=("point", "hydroelastic"), help="override the scenario's contact model")
-    p.add_argument(
-        "--sensing",
-        choices=("state", "joints", "camera"),
-        help="what the controller reads zeta from: the simulator's true state, or the finger joints alone "
-        "(rolling integrated from the starting grasp), or the joints corrected by a camera's frames (the "
-        "scenario's camera); default: the scenario's (state)",
-    )
-    p.add_argument(
-        "--force",
-        action="store_true",
-        help="simulate a grasp that fails Condition 1 or 3, or moves the workspace check refuses (a joint limit, "
-        "a contact running off its pad, a near-singular or unreachable finger posture)",
-    )
+    add_sensing_and_force(p, "the controller")
     p.add_argument(
         "--ranges",
         action="store_true",
