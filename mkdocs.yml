@@ -55,6 +55,7 @@ nav:
   - Tutorials:
       - First grasp: tutorials/first-grasp.md
       - Your own hand: tutorials/your-own-hand.md
+      - From Python (notebook): tutorials/notebook.md
   - How-to:
       - analyze: how-to/analyze.md
       - track: how-to/track.md

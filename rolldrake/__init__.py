@@ -3,9 +3,23 @@
 
 Packages, bottom to top: `rolldrake.inputs` (reading files), `rolldrake.analysis`
 (grasps, Conditions 1-3), `rolldrake.simulation` (the Drake runs), `rolldrake.grids`
-(maps and sweeps on Dask), `rolldrake.cli` (the `rolldrake` command)."""
+(maps and sweeps on Dask), `rolldrake.cli` (the `rolldrake` command); `rolldrake.api` has the runs as
+Python functions (`track`, `experiment`, `lift`, `validate`)."""
 
-__all__ = ["Grasp", "GraspError", "Report", "__version__", "analyze", "load_grasp", "map_conditions", "simulate_sweep"]
+__all__ = [
+    "Grasp",
+    "GraspError",
+    "Report",
+    "__version__",
+    "analyze",
+    "experiment",
+    "lift",
+    "load_grasp",
+    "map_conditions",
+    "simulate_sweep",
+    "track",
+    "validate",
+]
 
 
 def __getattr__(name):
@@ -32,4 +46,8 @@ def __getattr__(name):
         from rolldrake.grids.sweeps import simulate_sweep
 
         return simulate_sweep
+    if name in ("track", "experiment", "lift", "validate"):  # the runs (rolldrake.api) import pydrake when asked for
+        from rolldrake import api
+
+        return getattr(api, name)
     raise AttributeError(f"module 'rolldrake' has no attribute {name!r}")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 import sys
 from pathlib import Path
@@ -55,7 +56,13 @@ def scenario_from_args(args):
     default), or Scenario()'s plain defaults for --grasp alone, then the flags."""
     from rolldrake.simulation.scenario import Move, Scenario, ScenarioError, check_flag, load_scenario, validate
 
-    if args.grasp and not args.scenario:
+    if isinstance(args.scenario, Scenario):  # the Python API's scenario object (rolldrake.api.track): a copy
+        sc = copy.deepcopy(args.scenario)
+        if args.contact:
+            sc.plant.contact_model = args.contact
+        if args.grasp:
+            sc.grasp, sc.hand = args.grasp, ""
+    elif args.grasp and not args.scenario:
         sc = Scenario(grasp=args.grasp)
         sc.source = "<command line>"
         if args.contact:
