@@ -1,43 +1,33 @@
 """The contact_kinematics topic: Montana's planar contact equations (eqs.
-31-34) integrated from the simulated relative motion against the contact
-points, for the Fig. 6 run's contacts (`contact_kinematics_rows`), the
-hydroelastic patches' centroids (`centroid_offset_rows`) and an ellipse
-rocking on the ground (`ellipse_rows`). Also the velocity helpers the motion
-topic shares (`finger_point_velocity`)."""
+31-34) integrated from the simulated relative motion of a non-circular body
+against the contact point, for an ellipse rocking on the ground and on a
+fixed disc (`ellipse_rows`; the error budget of each row's tolerance in
+`coordinate_row`), and the hydroelastic patches' centroids of the Fig. 6 run
+(`centroid_offset_rows`). Also the velocity helpers the motion topic shares
+(`finger_point_velocity`, `pad_depth`).
+
+The Fig. 6 contacts (discs on pads, disc on disc) have no rows here: for
+circles eqs. 31-32 reduce to u' = -w and the arc on the pad to the centre's
+travel, so they checked sign conventions, which tests/test_montana.py checks
+(docs/decisions/contact-kinematics-rows.md)."""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 from rolldrake.analysis import montana as mt
 from rolldrake.simulation.systems.recorder import unpack
 from rolldrake.simulation.validation.rows import Row, series_row
-from rolldrake.simulation.validation.runs import ELLIPSE, Run, ellipse_run
+from rolldrake.simulation.validation.runs import ELLIPSE, ELLIPSE_DISC, EllipseScenario, Run, ellipse_run
 
-#: absolute part of the contact-kinematics tolerance [m]: Drake's contact point
-#: moves with the penetration (point contact: up to 0.3 mm deep, the point is
-#: the middle of it; hydroelastic: the patch centroid) - docs/decisions/validation-tolerances.md
-KINEMATICS_ABS_TOL = 2e-5
-#: relative part: the rolling radius of a compliant contact differs from the
-#: geometric one by about the penetration over the radius (0.3 mm / 0.1 m)
-KINEMATICS_REL_TOL = 0.02
-
-
-def _kinematics_tolerance(measured, abs_tol: float = KINEMATICS_ABS_TOL) -> float:
-    return abs_tol + KINEMATICS_REL_TOL * float(np.max(np.abs(measured)))
-
-
-def _arc_row(name: str, predicted, measured, contact_model: str, unit: str = "m", abs_tol=KINEMATICS_ABS_TOL) -> Row:
-    """A contact_kinematics row of a coordinate's travel, its tolerance from the measured travel."""
-    return series_row(
-        "contact_kinematics",
-        name,
-        predicted,
-        measured,
-        tolerance=_kinematics_tolerance(measured, abs_tol),
-        unit=unit,
-        contact_model=contact_model,
-    )
+#: Drake's time step in the ellipse runs [s]
+TIME_STEP = EllipseScenario().time_step
+#: how far Drake's point-contact point may lie from the witness points' midpoint [m]: the
+#: signed-distance query's accuracy (the term of the budget for point contact; 0 for a
+#: geometric contact point, which Newton's method finds to round-off)
+POINT_QUERY = 1e-5
 
 
 def finger_point_velocity(g, hand, j, P):
@@ -54,24 +44,8 @@ def pad_depth(g, j, i, radius) -> float:
     return radius - (g.p_B[3 * i : 3 * i + 2] - g.pad_origin[j]) @ normal
 
 
-def _disc_point_velocity(g, i, P):
-    p, v = g.p_B[3 * i : 3 * i + 3], g.pdot_B[3 * i : 3 * i + 3]
-    d = P - p[:2]
-    return v[:2] + v[2] * np.array([-d[1], d[0]]), float(v[2])
-
-
 def _angle(v):
     return float(np.arctan2(v[1], v[0]))
-
-
-def _relative_motion(P, centre, a, b) -> tuple[float, float]:
-    """Montana's relative motion of body a on body b at the contact point P
-    of a disc (centre `centre`): the sliding velocity along the disc's
-    tangent there and the relative angular rate; a and b are (velocity at P,
-    angular rate)."""
-    ang = _angle(P - centre)
-    tB = np.array([-np.sin(ang), np.cos(ang)])
-    return (a[0] - b[0]) @ tB, a[1] - b[1]
 
 
 def _first_stretch(idx: np.ndarray) -> np.ndarray:
@@ -83,72 +57,6 @@ def _where(contact_model: str, drake: bool) -> str:
     """The row's contact_model text: the model and whose contact point is compared."""
     where = "Drake's contact point" if drake else "geometric contact point"
     return f"{contact_model}, {where}"
-
-
-def contact_kinematics_rows(r: Run, t_from: float, source: str = "drake") -> tuple[list[Row], dict]:
-    """Each finger contact (disc on a pad: circle on a line) and each object
-    contact (disc on disc): the contact coordinates integrated from Montana's
-    planar eqs. 31-32, driven by the simulated relative motion, against the
-    coordinates of the contact point: Drake's (source "drake": the point
-    contact's point, a patch's centroid) or the geometry's ("geometry": the
-    foot of the perpendicular from the disc centre to the pad, the point on
-    the line of centres). Errors as arc lengths [m]."""
-    ts, log = r.ts, r.log
-    rec = unpack(log["recorder"].T)
-    if source == "geometry":
-        rec["point"] = rec["point"].copy()
-        for k, x in enumerate(r.states):
-            g = ts.estimator.geometry(x)
-            rec["point"][k, : ts.grasp.n, :2] = g.contact_W
-            for c, oc in enumerate(ts.grasp.object_contacts):
-                rec["point"][k, ts.grasp.n + c, :2] = (
-                    g.p_B[3 * oc.i : 3 * oc.i + 2] - ts.grasp.objects[oc.i].radius * g.n_O[c]
-                )
-    model = _where(r.sc.plant.contact_model, source == "drake")
-    t = log["t"]
-    idx = _first_stretch(np.flatnonzero((t >= t_from) & rec["present"].all(axis=1)))
-    grasp, hand = ts.grasp, ts.hand
-    geoms = [ts.estimator.geometry(x) for x in r.states[idx]]
-    rows, curves = [], {}
-    pad = mt.Line((-1.0, 0.0))  # u_F = -s: along the distal x axis, outward normal +y
-    for j, fc in enumerate(grasp.finger_contacts):
-        i, rad = fc.object, grasp.objects[fc.object].radius
-        uB_m, uF_m, vx, w = [], [], [], []
-        for g, c in zip(geoms, rec["point"][idx, j, :2]):
-            centre, phi = g.p_B[3 * i : 3 * i + 2], g.p_B[3 * i + 2]
-            uB_m.append(_angle(c - centre) - phi)
-            uF_m.append(-(c - g.pad_origin[j]) @ g.pad_dir[j])
-            P = g.contact_W[j]
-            rel = _relative_motion(P, centre, _disc_point_velocity(g, i, P), finger_point_velocity(g, hand, j, P))
-            vx.append(rel[0])
-            w.append(rel[1])
-        uB_m, uF_m = np.unwrap(uB_m), np.array(uF_m)
-        uB_p, uF_p = mt.integrate_planar_contact(mt.Circle(rad), pad, uB_m[0], uF_m[0], t[idx], vx, w)
-        name = f"{hand.fingers[j].name}-{grasp.objects[i].name}"
-        travel = f"{name}: travel along the pad (disc on a line)"
-        rows.append(_arc_row(travel, uF_p - uF_p[0], uF_m - uF_m[0], model))
-        rows.append(_arc_row(f"{name}: arc on the disc", rad * (uB_p - uB_p[0]), rad * (uB_m - uB_m[0]), model))
-        curves[name] = (t[idx], uF_p - uF_p[0], uF_m - uF_m[0])
-    n = grasp.n
-    for k, oc in enumerate(grasp.object_contacts):
-        ri, rl = grasp.objects[oc.i].radius, grasp.objects[oc.l].radius
-        ui_m, ul_m, vx, w = [], [], [], []
-        for g, c in zip(geoms, rec["point"][idx, n + k, :2]):
-            ci, cl = g.p_B[3 * oc.i : 3 * oc.i + 2], g.p_B[3 * oc.l : 3 * oc.l + 2]
-            ui_m.append(_angle(c - ci) - g.p_B[3 * oc.i + 2])
-            ul_m.append(_angle(c - cl) - g.p_B[3 * oc.l + 2])
-            P = ci - ri * g.n_O[k]  # on the line of centres
-            rel = _relative_motion(P, ci, _disc_point_velocity(g, oc.i, P), _disc_point_velocity(g, oc.l, P))
-            vx.append(rel[0])
-            w.append(rel[1])
-        ui_m, ul_m = np.unwrap(ui_m), np.unwrap(ul_m)
-        ui_p, ul_p = mt.integrate_planar_contact(mt.Circle(ri), mt.Circle(rl), ui_m[0], ul_m[0], t[idx], vx, w)
-        name = f"{grasp.objects[oc.i].name}-{grasp.objects[oc.l].name}"
-        for obj, rad, p_, m_ in ((oc.i, ri, ui_p, ui_m), (oc.l, rl, ul_p, ul_m)):
-            arc = f"{name}: arc on {grasp.objects[obj].name} (disc on disc)"
-            rows.append(_arc_row(arc, rad * (p_ - p_[0]), rad * (m_ - m_[0]), model))
-        curves[name] = (t[idx], ri * (ui_p - ui_p[0]), ri * (ui_m - ui_m[0]))
-    return rows, curves
 
 
 def centroid_offset_rows(r: Run, t_from: float) -> list[Row]:
@@ -184,46 +92,191 @@ def centroid_offset_rows(r: Run, t_from: float) -> list[Row]:
     return rows
 
 
-def ellipse_rows(contact_model: str, duration: float) -> tuple[list[Row], dict]:
-    """The ellipse released at ELLIPSE_TILT rocks; Montana's planar eqs.
-    (ellipse on a line) integrated from its motion against the contact point
-    (Drake's for point contact, the geometric lowest point for hydroelastic,
-    whose centroid shifts, see centroid_offset_rows) in the ellipse's
-    parameter u (f = (a cos u, b sin u)) and along the ground."""
+def _rot(ph: float) -> np.ndarray:
+    return np.array([[np.cos(ph), -np.sin(ph)], [np.sin(ph), np.cos(ph)]])
+
+
+def nearest_parameter(ell: mt.Ellipse, q, u0: float) -> float:
+    """The parameter u of the ellipse's point nearest to q (body frame; Newton
+    on (f(u) - q) . f'(u) = 0 from u0): for q inside, within the radius of
+    curvature, the foot of the normal through q."""
+    u = float(u0)
+    for _ in range(30):
+        f, d1, d2 = ell.derivatives(u)
+        step = ((f - q) @ d1) / (d1 @ d1 + (f - q) @ d2)
+        u -= step
+        if abs(step) < 1e-13:
+            break
+    return u
+
+
+def _normal_parameter(ell: mt.Ellipse, n_body) -> float:
+    """The parameter whose outward normal (b cos u, a sin u) is along n_body."""
+    return float(np.arctan2(ell.b * n_body[1], ell.a * n_body[0]))
+
+
+@dataclass
+class EllipseMotion:
+    """One ellipse run's samples (the first unbroken stretch in contact):
+    the contact coordinates measured (u_B on the ellipse, u_F on the
+    support: -x on the ground, the angle about the disc centre on the disc),
+    the relative motion at the geometric contact point (v_x along the
+    ellipse's tangent, w), and the geometric depth of the rigid shapes."""
+
+    support: str
+    contact_model: str
+    t: np.ndarray
+    u_B: np.ndarray
+    u_F: np.ndarray
+    v_x: np.ndarray
+    w: np.ndarray
+    depth: np.ndarray
+
+
+def ellipse_motion(t, X, rec, contact_model: str, support: str) -> EllipseMotion:
+    """The contact coordinates from Drake's contact point (point contact: the
+    ellipse's point nearest to it, and on the support) or the geometric one
+    (hydroelastic: the ellipse's lowest point, or its point nearest to the
+    disc centre), and the relative motion there."""
     a, b, _ = ELLIPSE
-    t, X, rec = ellipse_run(contact_model, duration)
+    ell = mt.Ellipse(a, b)
+    C = np.array([0.0, -ELLIPSE_DISC])
     keep = _first_stretch(np.flatnonzero((t >= 0.02) & rec["present"][:, 0]))
-    ell, ground = mt.Ellipse(a, b), mt.Line((-1.0, 0.0))
-    uB_m, uF_m, vx, w = [], [], [], []
+    cols = {k: [] for k in ("u_B", "u_F", "v_x", "w", "depth")}
+    u_prev = None
     for k in keep:
         x, y, ph, vxo, vyo, wo = X[k]
-        Rm = np.array([[np.cos(ph), -np.sin(ph)], [np.sin(ph), np.cos(ph)]])
-        n_body = Rm.T @ np.array([0.0, -1.0])  # outward normal of the lowest point, in the body
-        u_geo = np.arctan2(b * n_body[1], a * n_body[0])  # the normal of f(u) is along (b cos u, a sin u)
-        c_geo = Rm @ ell.point(u_geo) + np.array([x, y])
-        if contact_model == "point":
-            cb = Rm.T @ (rec["point"][k, 0, :2] - np.array([x, y]))
-            uB_m.append(np.arctan2(cb[1] / b, cb[0] / a))
-            uF_m.append(-rec["point"][k, 0, 0])
+        p, Rm = np.array([x, y]), _rot(ph)
+        if support == "ground":
+            u_g = _normal_parameter(ell, Rm.T @ np.array([0.0, -1.0]))
+            P = Rm @ ell.point(u_g) + p
+            depth = -P[1]
         else:
-            uB_m.append(u_geo)
-            uF_m.append(-c_geo[0])
-        tB = Rm @ ell.tangent_normal(u_geo)[0]
-        d = c_geo - np.array([x, y])
-        vx.append((np.array([vxo, vyo]) + wo * np.array([-d[1], d[0]])) @ tB)
-        w.append(wo)
-    uB_m, uF_m = np.unwrap(uB_m), np.array(uF_m)
-    uB_p, uF_p = mt.integrate_planar_contact(ell, ground, uB_m[0], uF_m[0], t[keep], vx, w)
-    model = _where(contact_model, contact_model == "point")
-    rows = [
-        _arc_row("ellipse on the ground: travel along the ground", uF_p - uF_p[0], uF_m - uF_m[0], model),
-        _arc_row(
-            "ellipse on the ground: ellipse parameter u",
-            uB_p - uB_p[0],
-            uB_m - uB_m[0],
-            model,
-            unit="rad",
-            abs_tol=KINEMATICS_ABS_TOL / b,
-        ),
+            q = Rm.T @ (C - p)
+            u_g = nearest_parameter(ell, q, _normal_parameter(ell, q) if u_prev is None else u_prev)
+            P = Rm @ ell.point(u_g) + p
+            depth = ELLIPSE_DISC - np.linalg.norm(P - C)
+        u_prev = u_g
+        c = rec["point"][k, 0, :2] if contact_model == "point" else P
+        cols["u_B"].append(nearest_parameter(ell, Rm.T @ (c - p), u_g) if contact_model == "point" else u_g)
+        cols["u_F"].append(-c[0] if support == "ground" else _angle(c - C))
+        d = P - p
+        cols["v_x"].append((np.array([vxo, vyo]) + wo * np.array([-d[1], d[0]])) @ (Rm @ ell.tangent_normal(u_g)[0]))
+        cols["w"].append(wo)
+        cols["depth"].append(depth)
+    arr = {k: np.array(v) for k, v in cols.items()}
+    arr["u_B"], arr["u_F"] = np.unwrap(arr["u_B"]), np.unwrap(arr["u_F"]) if support == "disc" else arr["u_F"]
+    return EllipseMotion(support, contact_model, t[keep], **arr)
+
+
+def support_curve(support: str, depth: float = 0.0) -> mt.Curve:
+    """Montana's curve of the support, its surface moved `depth` into it (the
+    surface the penetrating ellipse's deepest point touches): the ground is
+    the same line, the disc a smaller circle about the same centre."""
+    return mt.Line((-1.0, 0.0)) if support == "ground" else mt.Circle(ELLIPSE_DISC - depth)
+
+
+def _scale(support: str) -> float:
+    """From u_F to the arc on the support [m]."""
+    return 1.0 if support == "ground" else ELLIPSE_DISC
+
+
+def _budget(m: EllipseMotion, shape: mt.Curve, pred, half, which: int) -> tuple[float, str]:
+    """The tolerance of coordinate `which` (0: u_B [rad], 1: the arc on the
+    support [m]) as the sum of its error terms, each from the run's relative
+    motion and Montana's prediction (never from the measured coordinate):
+
+    - time step: Drake moves the pose by h v_(n+1) (the velocity at the end
+      of the step) where the integration of the samples is trapezoidal: they
+      differ by h/2 (s'(t) - s'(0)), at most h/2 (max s' - min s'); point
+      contact adds h max |s'|: the sampled contact results are those of the
+      state one step earlier;
+    - sampling: Montana integrated on every other sample against every
+      sample (the difference over-estimates the error of the finer one, four
+      times for a second-order interpolation);
+    - penetration: the deepest points of shapes penetrating by d touch the
+      support's surface moved d into it (`support_curve`; the ground's line is
+      the same, the disc's circle smaller): integral of |s'(R) - s'(R - d_max)|
+      along the prediction, d_max the largest geometric depth;
+    - contact query (point contact): POINT_QUERY, over the ellipse's smallest
+      metric b for u_B."""
+    scale = 1.0 if which == 0 else _scale(m.support)
+    s = scale * pred[which]
+    rate = np.gradient(s, m.t)
+    step = TIME_STEP / 2 * (rate.max() - rate.min())
+    if m.contact_model == "point":
+        step += TIME_STEP * np.abs(rate).max()
+    sampling = float(np.max(np.abs(s[::2] - scale * half[which])))
+    d_max = max(float(np.max(m.depth)), 0.0)
+    F, F_in = support_curve(m.support), support_curve(m.support, d_max)
+    diff = [
+        abs(
+            mt.planar_contact_rates(shape, F, uB, uF, vx, w)[which]
+            - mt.planar_contact_rates(shape, F_in, uB, uF, vx, w)[which]
+        )
+        for uB, uF, vx, w in zip(pred[0], pred[1], m.v_x, m.w)
     ]
-    return rows, {"ellipse": (t[keep], uF_p - uF_p[0], uF_m - uF_m[0])}
+    penetration = scale * float(np.trapezoid(diff, m.t))
+    query = POINT_QUERY / (ELLIPSE[1] if which == 0 else 1.0) if m.contact_model == "point" else 0.0
+    tol = step + sampling + penetration + query
+    unit = "rad" if which == 0 else "m"
+    note = (
+        f"budget {tol:.3g} {unit} = time step {step:.2g} + sampling {sampling:.2g}"
+        f" + penetration {penetration:.2g} (depth <= {1e3 * d_max:.2g} mm) + contact query {query:.2g}"
+    )
+    return tol, note
+
+
+def montana_prediction(m: EllipseMotion, shape: mt.Curve | None = None, every: int = 1):
+    """Eqs. 31-32 (planar) for `shape` (default the run's ellipse) on the
+    support, integrated from the measured start over every `every`-th sample
+    of the relative motion. Returns (u_B, u_F) at those samples."""
+    shape = shape if shape is not None else mt.Ellipse(*ELLIPSE[:2])
+    sl = slice(None, None, every)
+    return mt.integrate_planar_contact(shape, support_curve(m.support), m.u_B[0], m.u_F[0], m.t[sl], m.v_x[sl], m.w[sl])
+
+
+def motion_rows(m: EllipseMotion, shape: mt.Curve | None = None) -> tuple[list[Row], tuple]:
+    """The two rows of one ellipse run (the ellipse parameter u and the arc on
+    the support, each from its first sample) and the arc's curve; `shape` is
+    the curve Montana integrates (default the run's ellipse; a wrong one is
+    a mutation the rows catch)."""
+    shape = shape if shape is not None else mt.Ellipse(*ELLIPSE[:2])
+    pred, half = montana_prediction(m, shape), montana_prediction(m, shape, every=2)
+    model = _where(m.contact_model, m.contact_model == "point")
+    on = f"ellipse on the {m.support}"
+    rows = []
+    for which, (name, unit) in enumerate(
+        [
+            ("ellipse parameter u", "rad"),
+            ("travel along the ground" if m.support == "ground" else "arc on the disc", "m"),
+        ]
+    ):
+        scale = 1.0 if which == 0 else _scale(m.support)
+        meas = scale * ((m.u_B, m.u_F)[which] - (m.u_B, m.u_F)[which][0])
+        p = scale * (pred[which] - pred[which][0])
+        tol, note = _budget(m, shape, pred, half, which)
+        rows.append(
+            series_row(
+                "contact_kinematics", f"{on}: {name}", p, meas, tolerance=tol, unit=unit, contact_model=model, note=note
+            )
+        )
+        if which == 1:
+            curve = (m.t, p, meas)
+    return rows, curve
+
+
+def ellipse_rows(contact_model: str, duration: float) -> tuple[list[Row], dict]:
+    """The ellipse released at ELLIPSE_TILT rocks on the ground and on the
+    fixed disc; Montana's planar eqs. (ellipse on a line, ellipse on a
+    circle) integrated from its motion against the contact point (Drake's
+    for point contact; for hydroelastic the geometric one: the ellipse's
+    lowest point, its point nearest the disc centre, because the patch
+    centroid shifts, see centroid_offset_rows) in the ellipse's parameter u
+    (f = (a cos u, b sin u)) and along the support."""
+    rows, curves = [], {}
+    for support in ("ground", "disc"):
+        t, X, rec = ellipse_run(contact_model, duration, support)
+        r, curves[f"on the {support}"] = motion_rows(ellipse_motion(t, X, rec, contact_model, support))
+        rows += r
+    return rows, curves

@@ -1,8 +1,8 @@
 """The Drake runs the topics compare with the analysis: the Fig. 6 tracking
 run with a contact recorder (`validation_scenario`, `make_validation_diagram`,
 `run`), a grasp with its finger joints locked (`locked_run`, Condition 1) and
-an ellipse rocking on the ground (`ellipse_run`, contact kinematics). All
-three use the shared run pieces of `rolldrake.simulation.runs.base` (the
+an ellipse rocking on the ground or on a fixed disc (`ellipse_run`,
+contact kinematics). All three use the shared run pieces of `rolldrake.simulation.runs.base` (the
 plant, the simulator loop, the logged samples)."""
 
 from __future__ import annotations
@@ -135,6 +135,15 @@ def locked_run(grasp_name: str, duration: float, contact_model: str = "point") -
 #: semi-axes [m] of the rocking ellipse (an ellipsoid moving in its a-b plane), its mass [kg], start tilt [rad]
 ELLIPSE = (0.1, 0.05, 0.05)
 ELLIPSE_MASS, ELLIPSE_TILT = 1.0, 0.3
+#: radius [m] of the fixed disc (a cylinder, axis z, its top at y = 0) the ellipse rocks on in the
+#: "disc" run, lying on it (long axis horizontal): released at ELLIPSE_TILT it rocks between phi = -0.8
+#: and 0.3 on R = 0.4 m, while on 0.2 and 0.3 m it rolls off (measured; the potential along the rolling
+#: is flat there: the ellipse's side, radius of curvature b^2/a = 0.025 m, meets the disc)
+ELLIPSE_DISC = 0.4
+#: the rigid disc's hydroelastic mesh size [m]: about 840 edges round it (a chord sags 3 um inside the circle)
+DISC_RESOLUTION = 0.003
+#: the supports an ellipse run can rock on
+SUPPORTS = ("ground", "disc")
 
 
 @dataclass
@@ -142,17 +151,19 @@ class EllipseScenario:
     """The rocking ellipse's run, with the fields of base.RunScenario that
     `add_plant` and the loop read: SAP at 1 ms with scenario.default_plant's
     near-rigid threshold but Drake's sampled output ports (the default),
-    gravity -y."""
+    gravity -y; the ellipse rocks on the ground or on the fixed disc (`support`)."""
 
     contact_model: str = "point"
     duration: float = 1.0
     log_period: float = 0.004
     gravity: list[float] = field(default_factory=lambda: [0.0, -9.81, 0.0])
+    support: str = "ground"
+    time_step: float = 0.001
 
     @property
     def plant(self) -> MultibodyPlantConfig:
         return MultibodyPlantConfig(
-            time_step=0.001,
+            time_step=self.time_step,
             contact_model=self.contact_model,
             discrete_contact_approximation="sap",
             sap_near_rigid_threshold=0.1,
@@ -161,14 +172,16 @@ class EllipseScenario:
 
 def make_ellipse_diagram(sc: EllipseScenario):
     """An ellipsoid on a PlanarJoint (x, y, phi; semi-axes ELLIPSE, the first
-    two in the plane) on a rigid ground box whose top is y = 0, friction 1;
-    its state and a ContactRecorder of the pair logged.
-    Returns (diagram, plant, body, loggers)."""
+    two in the plane) on a rigid support whose top is at y = 0, friction 1:
+    the ground (a box) or a fixed disc of radius ELLIPSE_DISC (a cylinder
+    about z centred at (0, -ELLIPSE_DISC)); its state and a ContactRecorder of
+    the pair logged. Returns (diagram, plant, body, loggers)."""
     from pydrake.geometry import (
         AddCompliantHydroelasticProperties,
         AddContactMaterial,
         AddRigidHydroelasticProperties,
         Box,
+        Cylinder,
         Ellipsoid,
         ProximityProperties,
     )
@@ -177,6 +190,8 @@ def make_ellipse_diagram(sc: EllipseScenario):
     from pydrake.multibody.tree import PlanarJoint, SpatialInertia
     from pydrake.systems.framework import DiagramBuilder
 
+    if sc.support not in SUPPORTS:
+        raise ValueError(f"ellipse run: support {sc.support!r} is not one of {SUPPORTS}")
     builder = DiagramBuilder()
     plant, scene_graph = add_plant(builder, sc)
     a, b, c = ELLIPSE
@@ -189,10 +204,14 @@ def make_ellipse_diagram(sc: EllipseScenario):
     plant.RegisterVisualGeometry(body, RigidTransform(), Ellipsoid(a, b, c), "ellipse_visual", [0.2, 0.45, 0.8, 0.9])
     ground = ProximityProperties()
     AddContactMaterial(10.0, 1e5, CoulombFriction(1.0, 1.0), ground)
-    AddRigidHydroelasticProperties(ground)
-    plant.RegisterCollisionGeometry(
-        plant.world_body(), RigidTransform([0.0, -0.05, 0.0]), Box(1.0, 0.1, 0.2), "ground", ground
-    )
+    if sc.support == "ground":
+        AddRigidHydroelasticProperties(ground)
+        X, shape = RigidTransform([0.0, -0.05, 0.0]), Box(1.0, 0.1, 0.2)
+    else:
+        AddRigidHydroelasticProperties(DISC_RESOLUTION, ground)
+        X, shape = RigidTransform([0.0, -ELLIPSE_DISC, 0.0]), Cylinder(ELLIPSE_DISC, 0.2)
+    plant.RegisterCollisionGeometry(plant.world_body(), X, shape, sc.support, ground)
+    plant.RegisterVisualGeometry(plant.world_body(), X, shape, f"{sc.support}_visual", [0.6, 0.6, 0.6, 0.6])
     plant.Finalize()
     rec = builder.AddNamedSystem("contact recorder", ContactRecorder(plant, scene_graph, [(body, plant.world_body())]))
     builder.Connect(plant.get_contact_results_output_port(), rec.contact_results_input)
@@ -200,22 +219,32 @@ def make_ellipse_diagram(sc: EllipseScenario):
         builder, {"state": plant.get_state_output_port(), "recorder": rec.contacts_output}, sc.log_period
     )
     diagram = builder.Build()
-    diagram.set_name("rolldrake_ellipse_rocking")
+    diagram.set_name(f"rolldrake_ellipse_rocking_{sc.support}")
     return diagram, plant, body, loggers
 
 
-def ellipse_run(contact_model: str, duration: float) -> tuple[np.ndarray, np.ndarray, dict]:
-    """The ellipse released at ELLIPSE_TILT, its lowest point on the ground,
-    for `duration`. Returns the sample times, the states (samples x 6: x, y,
-    phi and their rates) and the unpacked contact record."""
+def ellipse_start(tilt: float | None = None) -> np.ndarray:
+    """The start state (x, y, phi and rates): the ellipse at `tilt`, at rest,
+    its lowest point at the origin (the top of either support)."""
     a, b, _ = ELLIPSE
-    sc = EllipseScenario(contact_model, duration)
+    tilt = ELLIPSE_TILT if tilt is None else tilt
+    u = np.arctan2(-b * np.cos(tilt), -a * np.sin(tilt))  # outward normal (b cos u, a sin u) along R^T (0, -1)
+    R = np.array([[np.cos(tilt), -np.sin(tilt)], [np.sin(tilt), np.cos(tilt)]])
+    p = -R @ np.array([a * np.cos(u), b * np.sin(u)])
+    return np.r_[p, tilt, np.zeros(3)]
+
+
+def ellipse_run(
+    contact_model: str, duration: float, support: str = "ground", log_period: float = 0.004
+) -> tuple[np.ndarray, np.ndarray, dict]:
+    """The ellipse released at ELLIPSE_TILT, its lowest point on the top of
+    the support, for `duration`. Returns the sample times, the states
+    (samples x 6: x, y, phi and their rates) and the unpacked contact record."""
+    sc = EllipseScenario(contact_model, duration, log_period, support=support)
     diagram, plant, body, loggers = make_ellipse_diagram(sc)
-    phi = ELLIPSE_TILT
-    x0 = np.r_[0.0, np.sqrt(a**2 * np.sin(phi) ** 2 + b**2 * np.cos(phi) ** 2), phi, np.zeros(3)]
-    simulator = start_simulator(diagram, plant, x0, duration)
+    simulator = start_simulator(diagram, plant, ellipse_start(), duration)
     failure, _ = _advance(simulator, diagram, duration, loggers)
     if failure is not None:  # no run checks: a solver error
-        raise RuntimeError(f"rocking ellipse ({contact_model} contact): {failure}")
+        raise RuntimeError(f"rocking ellipse on the {support} ({contact_model} contact): {failure}")
     t, L = logged_samples(loggers, simulator.get_context())
     return t, L["state"].T, unpack(L["recorder"])

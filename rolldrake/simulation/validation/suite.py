@@ -15,7 +15,7 @@ from rolldrake.simulation.runs import output
 from rolldrake.simulation.validation.conditions import condition_1_rows, condition_3_rows
 from rolldrake.simulation.validation.forces import contact_force_rows
 from rolldrake.simulation.validation.ideal import ideal_model_rows
-from rolldrake.simulation.validation.kinematics import centroid_offset_rows, contact_kinematics_rows, ellipse_rows
+from rolldrake.simulation.validation.kinematics import centroid_offset_rows, ellipse_rows
 from rolldrake.simulation.validation.motion import motion_rows
 from rolldrake.simulation.validation.report import validation_document, validation_markdown
 from rolldrake.simulation.validation.rows import Row, outcome_row
@@ -56,12 +56,8 @@ def run_suite(settings: Settings | None = None, topics=TOPICS, progress=None) ->
             name = f"Fig. 6 run ({model}) ends without failure"
             rows.append(outcome_row("contact_kinematics", name, True, False, contact_model=model, note=r.failure))
             continue
-        if "contact_kinematics" in topics:
-            source = "drake" if model == "point" else "geometry"
-            rk, curves[f"kinematics {model}"] = contact_kinematics_rows(r, t_from, source)
-            rows += rk
-            if model != "point":
-                rows += centroid_offset_rows(r, t_from)
+        if "contact_kinematics" in topics and model != "point":
+            rows += centroid_offset_rows(r, t_from)
         if "motion" in topics:
             rows += motion_rows(r, t_from)
         if "contact_force" in topics:
@@ -69,7 +65,7 @@ def run_suite(settings: Settings | None = None, topics=TOPICS, progress=None) ->
             rows += rf
     if "contact_kinematics" in topics:
         for model in st.models:
-            say(f"rocking ellipse, {model} contact ({st.ellipse:g} s)")
+            say(f"rocking ellipse on the ground and on a disc, {model} contact ({st.ellipse:g} s each)")
             re_, curves[f"ellipse {model}"] = ellipse_rows(model, st.ellipse)
             rows += re_
     if "condition_1" in topics:
