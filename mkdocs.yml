@@ -105,6 +105,7 @@ nav:
       - decisions/experiment-eq28.md
       - decisions/montana-forms.md
       - decisions/validation-tolerances.md
+      - decisions/contact-kinematics-rows.md
       - decisions/lift-parameters.md
       - decisions/lift-rule-reading.md
       - decisions/stopping-runs.md

@@ -192,12 +192,18 @@ def test_wrong_sign_breaks_the_contact():
     [
         (mt.Ellipse(0.2, 0.1), mt.Line((-1.0, 0.0))),
         (mt.Ellipse(0.2, 0.1), mt.Ellipse(0.1, 0.3)),
+        (mt.Ellipse(0.1, 0.05), mt.Circle(0.4)),  # the validation's ellipse on its disc
         (mt.Circle(0.1), mt.Circle(0.1)),
+        (mt.Circle(0.1), mt.Line((-1.0, 0.0))),
     ],
 )
 def test_planar_integration_stays_in_contact(B, F):
     """Planar: B's pose (x, y, phi) relative to fixed F and the planar eqs. 31-32
-    integrated together (rolling with sliding) keep the curves touching."""
+    integrated together (rolling with sliding) keep the curves touching. The
+    circle cases hold the conventions the Fig. 6 contacts use (a disc's u is
+    the angle from +x, a pad is Line((-1, 0)) with u_F = -x and outward
+    normal +y), which the validation no longer checks with rows
+    (docs/decisions/contact-kinematics-rows.md)."""
     uB0, uF0 = 0.3, 0.6
     tF, nF = F.tangent_normal(uF0)
     tB, nB = B.tangent_normal(uB0)

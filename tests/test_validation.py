@@ -65,7 +65,8 @@ def test_quick_validation_passes_every_row_but_the_known_failures(quick):
     }
     assert kinds == {"point", "hydroelastic"}
     names = " ".join(r["name"] for r in rows if r["topic"] == "contact_kinematics")
-    assert "disc on a line" in names and "disc on disc" in names and "ellipse" in names
+    # a non-circular body on a line and on a circle (the circles' rows were identities: not rows)
+    assert "ellipse on the ground" in names and "ellipse on the disc" in names and "disc on" not in names
     for png in ("contact_kinematics.png", "contact_force.png", "condition_1.png", "condition_3.png", "ideal_model.png"):
         assert (out / png).stat().st_size > 10_000
     md = (out / "validation.md").read_text()
@@ -75,11 +76,11 @@ def test_quick_validation_passes_every_row_but_the_known_failures(quick):
 
 
 def test_quick_validation_rows_carry_the_physics(quick):
-    """The rows compare real quantities: the Fig. 6 pads roll millimetres,
+    """The rows compare real quantities: the ellipse's contact runs centimetres,
     eq. 11's force is the squeeze's size, the locked Fig. 3(b) discs fall."""
     rows = json.loads((quick[1] / "validation.json").read_text())["rows"]
-    travel = [abs(r["measured"]) for r in rows if "travel along the pad" in r["name"]]
-    assert min(travel) > 1e-3
+    travel = [abs(r["measured"]) for r in rows if r["name"].startswith("ellipse on the") and r["unit"] == "m"]
+    assert len(travel) == 4 and min(travel) > 1e-2  # [m] in 0.3 s: two supports, two contact models
     normal = [r for r in rows if r["topic"] == "contact_force" and r["name"].endswith("normal")]
     assert all(r["measured"] > 5.0 and r["error"] < 0.05 * r["measured"] for r in normal)
     fall = [r for r in rows if r["topic"] == "condition_1" and r["name"].startswith("fig3b") and "y-ddot" in r["name"]]

@@ -24,10 +24,13 @@ from rolldrake.simulation.validation.runs import ELLIPSE, ELLIPSE_DISC, EllipseS
 
 #: Drake's time step in the ellipse runs [s]
 TIME_STEP = EllipseScenario().time_step
-#: how far Drake's point-contact point may lie from the witness points' midpoint [m]: the
-#: signed-distance query's accuracy (the term of the budget for point contact; 0 for a
-#: geometric contact point, which Newton's method finds to round-off)
-POINT_QUERY = 1e-5
+#: how far Drake's point-contact point may lie from the geometric one along the support [m]
+#: (the contact query's term of the budget for point contact; 0 for a geometric contact point,
+#: which Newton's method finds to round-off): on the flat ground, where Drake's point is above the
+#: ellipse's lowest point, the two differ by up to 0.11 mm (median 55 um; measured at 1 ms over
+#: 0.5 s, the recorder one step late), uncorrelated with the rate - twice that
+#: (tests/test_kinematics_rows.py holds it)
+POINT_QUERY = 2e-4
 
 
 def finger_point_velocity(g, hand, j, P):
