@@ -8,7 +8,8 @@ Modules, bottom to top (each imports only those above it in this list):
   `value_row`, `outcome_row`, `measured_row`);
 - `runs`: the Drake runs the topics use (`validation_scenario`, `make_validation_diagram`,
   `recorder_ports`, `run`, `locked_run`, `ellipse_run`);
-- `kinematics`: contact_kinematics, Montana's eqs. 31-34 against Drake's contact points (Fig. 6, the ellipse);
+- `kinematics`: contact_kinematics, Montana's eqs. 31-34 against Drake's contact points (an ellipse on the
+  ground and on a disc, tolerances from an error budget) and the Fig. 6 patch centroids;
 - `motion`: eq. 6; `forces`: contact_force, eq. 11;
 - `conditions`: condition_1 (Table I (b) against (c), fingers locked) and condition_3 ((a) against (c), drops,
   the threshold peak: the LP's against Drake's bisection);
