@@ -98,3 +98,50 @@ def object_inertia(grasp: Grasp) -> np.ndarray:
         else:
             blocks.append([o.mass] * 3 + [0.4 * o.mass * o.radius**2] * 3)
     return np.diag(np.concatenate(blocks))
+
+
+def velocity_terms(grasp: Grasp, p_B_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(h_B, D_O-dot p_B-dot) of eqs. 8 and 10 at object velocities p_B-dot.
+
+    h_B: planar discs have none (world-frame x, y, phi); a sphere's is
+    omega x (H omega) = 0, H isotropic (docs/decisions/condition-3-at-speed.md).
+    D_O-dot: only the contact points move in D_O. For contact t between i < l
+    with d = r_i + r_l and n the unit normal from l to i, r_Ci = -r_i n,
+    r_Cl = r_l n and n-dot = (I - n n^T)(v_i - v_l) / d, so row block t of
+    D_O-dot p_B-dot is, planar, J n-dot (-r_i w_i - r_l w_l) with J the
+    rotation by +90 deg (each row's w x r term), spatial
+    [-(r_i w_i + r_l w_l) x n-dot; n-dot . (w_i - w_l)]. Under D_O p_B-dot = 0
+    the planar value is n (r_i w_i + r_l w_l)^2 / d: the centres' centripetal
+    acceleration towards each other."""
+    c, k = grasp.c, grasp.k
+    p = np.asarray(p_B_dot, float)
+    h_B = np.zeros(k * grasp.m)
+    if k == 6:
+        for i, o in enumerate(grasp.objects):
+            w = p[6 * i + 3 : 6 * i + 6]
+            H = 0.4 * o.mass * o.radius**2 * np.eye(3)  # as object_inertia
+            h_B[6 * i + 3 : 6 * i + 6] = np.cross(w, H @ w)
+    out = np.zeros(c * grasp.r)
+    for t, oc in enumerate(grasp.object_contacts):
+        oi, ol = grasp.objects[oc.i], grasp.objects[oc.l]
+        _, _, n = grasp.object_contact_points(t)
+        d = float(np.linalg.norm(oi.position - ol.position))
+        pi, pl = p[k * oc.i : k * oc.i + k], p[k * oc.l : k * oc.l + k]
+        dim = grasp.dimension
+        n_dot = (np.eye(dim) - np.outer(n, n)) @ (pi[:dim] - pl[:dim]) / d
+        if dim == 2:
+            s = oi.radius * pi[2] + ol.radius * pl[2]
+            out[2 * t : 2 * t + 2] = -s * np.array([-n_dot[1], n_dot[0]])
+        else:
+            s = oi.radius * pi[3:] + ol.radius * pl[3:]
+            out[4 * t : 4 * t + 3] = -np.cross(s, n_dot)
+            out[4 * t + 3] = n_dot @ (pi[3:] - pl[3:])
+    return h_B, out
+
+
+def velocity_acceleration(D_O: np.ndarray, E_B: np.ndarray, DOdot_pB: np.ndarray) -> np.ndarray:
+    """a_v: the objects' acceleration at zeta-ddot = 0, from [D_O; E_B] a_v = [-D_O-dot p_B-dot; 0]
+    (the derivative of eq. 9 with the zeta coordinates held): p_B-ddot = B zeta-ddot + a_v."""
+    S = np.vstack([D_O, E_B])
+    rhs = np.concatenate([-DOdot_pB, np.zeros(E_B.shape[0])])
+    return np.linalg.lstsq(S, rhs, rcond=None)[0]

@@ -1,8 +1,9 @@
 """Contact forces: dependency (eq. 10), Condition 2 (eq. 12)
 and Condition 3 (eq. 21, Appendix III) with its direct form and a margin.
 
-Condition 3 is evaluated at rest, p_B-dot = 0: the Coriolis terms vanish, so
-h_B = 0 and b = 0, hence lambda_1-hat = lambda_1 (docs/decisions/condition-3-program.md).
+By default Condition 3 is evaluated at rest, p_B-dot = 0: h_B = 0 and b = 0, hence
+lambda_1-hat = lambda_1 (docs/decisions/condition-3-program.md). At a moving state
+Condition3Problem takes h-hat_B and b (docs/decisions/condition-3-at-speed.md).
 """
 
 from __future__ import annotations
@@ -107,16 +108,18 @@ class Condition3:
 
 
 class Condition3Problem:
-    """The data of eqs. 18-21 at rest for one grasp.
+    """The data of eqs. 18-21 for one grasp, at rest unless h_hat and b are given.
 
-    Eq. 21 is posed with lambda_1 kept as variables: D_B^T V lambda = M_B B e
-    (eq. 19 with h-hat = 0) with lambda_2 >= 0 and lambda_1 free, maximize
-    z <= lambda_1. Eliminating lambda_1 by eq. 20 (A V lambda = 0, implied by
-    the first equation since D_O B = 0) gives the paper's dense form
-    M_B B e = H lambda_2; `eq21_dense` keeps that form for checking.
+    Eq. 21 is posed with lambda_1 kept as variables: D_B^T V lambda = M_B B e + h-hat_B
+    (eq. 19) with lambda_2 >= 0 and lambda_1 free, maximize z <= lambda_1.
+    Eliminating lambda_1 by eq. 20 (A V lambda = b, implied by the first
+    equation since D_O B = 0 and D_O M^-1 h-hat_B = b) gives the paper's dense
+    form; `eq21_dense` keeps it (at rest) for checking. h-hat_B = h_B + M_B a_v
+    (`constraints.velocity_acceleration`), b of eq. 10; the pair test uses
+    lambda_1-hat = lambda_1 - (A V_1)^-1 b.
     """
 
-    def __init__(self, D_LB, D_O, M_B, B, cones, n_finger_contacts):
+    def __init__(self, D_LB, D_O, M_B, B, cones, n_finger_contacts, h_hat=None, b=None):
         self.D_B = np.vstack([D_LB, D_O])
         self.M_B, self.B = M_B, B
         self.cones = list(cones)
@@ -155,6 +158,10 @@ class Condition3Problem:
         self.scale = max(np.linalg.norm(M_B @ B), 1e-300)
         self.z_cap = 10.0 * self.scale
         self.tol = LAMBDA_RTOL * self.scale
+        self.h_hat = np.zeros(M_B.shape[0]) if h_hat is None else np.asarray(h_hat, float)
+        self.b = np.zeros(D_O.shape[0]) if b is None else np.asarray(b, float)
+        at_speed = len(self.i1) and np.any(self.b)
+        self.lambda_1_b = np.linalg.solve(self.AV[:, self.i1], self.b) if at_speed else np.zeros(len(self.i1))
 
     @property
     def V(self) -> np.ndarray:
@@ -214,13 +221,13 @@ class Condition3Problem:
         return lb, ub
 
     def direction_block(self, e) -> Block:
-        """Eq. 21 for zeta-ddot = e: max z s.t. D_B^T V lambda = M_B B e,
+        """Eq. 21 for zeta-ddot = e: max z s.t. D_B^T V lambda = M_B B e + h-hat_B,
         lambda_2 >= 0, lambda_1 >= z, with z <= z_cap so a grasp whose
         lambda_1 can grow forever still returns a witness."""
         lb, ub = self._bounds(self.z_cap)
         return Block(
             A_eq=np.hstack([self.DBtV, np.zeros((self.DBtV.shape[0], 1))]),
-            b_eq=self.M_B @ self.B @ e,
+            b_eq=self.M_B @ self.B @ e + self.h_hat,
             A_in=self._lambda_1_rows(),
             b_in=np.zeros(len(self.i1)),
             lb=lb,
@@ -317,7 +324,7 @@ def _interior_witnesses(p: Condition3Problem, E: np.ndarray):
     if w <= 1e-6:
         return None
     d = sol[0][:-1] + w
-    R = p.M_B @ p.B @ E.T  # one column per direction
+    R = p.M_B @ p.B @ E.T + p.h_hat[:, None]  # one column per direction
     D_B, nb = p.D_B, p.D_B.shape[1]
     G = np.zeros((nb, nb))
     rows = 0
@@ -363,7 +370,7 @@ def condition_3(problem: Condition3Problem) -> Condition3:
     n1 = len(p.i1)
     E = np.array([e for _, _, e in targets])
     base = p.direction_block(E[0])
-    stacks = base.stacked(E @ (p.M_B @ p.B).T)
+    stacks = base.stacked(E @ (p.M_B @ p.B).T + p.h_hat)
     recession = [p.recession_block(base)] if n1 else []
     fast = _interior_witnesses(p, E) if base.size * base.rows > LARGE_LP_ENTRIES else None
     if fast is not None:
@@ -397,7 +404,7 @@ def condition_3(problem: Condition3Problem) -> Condition3:
         if n1 == 0:
             pair_k = 0
         else:
-            L1 = np.array([d.lambda_1 for d in directions])
+            L1 = np.array([d.lambda_1 for d in directions]) - p.lambda_1_b  # lambda_1-hat
             ok = np.flatnonzero(np.all(L1[: p.I_M] + L1[p.I_M :] > p.tol, axis=1))
             pair_k = int(ok[0]) if ok.size else None
     satisfied = all_nonneg and pair_k is not None
@@ -418,7 +425,7 @@ def condition_3(problem: Condition3Problem) -> Condition3:
 
 def condition_3_direct(problem: Condition3Problem) -> tuple[list[bool], bool]:
     """The direct form: for each zeta-ddot = +-e_k, is there lambda >= 0 with
-    D_B^T V lambda = M_B B zeta-ddot and A V lambda = 0?  Also returns whether
+    D_B^T V lambda = M_B B zeta-ddot + h-hat_B and A V lambda = b?  Also returns whether
     an internal force (D_B^T V lambda = 0, lambda >= 0) keeps every
     object-contact multiplier strictly positive, the counterpart of the pair test."""
     p = problem
@@ -428,7 +435,7 @@ def condition_3_direct(problem: Condition3Problem) -> tuple[list[bool], bool]:
     for _, _, e in p.targets():
         blk = Block(
             A_eq=np.vstack([p.DBtV, p.AV]),
-            b_eq=np.concatenate([p.M_B @ p.B @ e, np.zeros(n_a)]),
+            b_eq=np.concatenate([p.M_B @ p.B @ e + p.h_hat, p.b]),
             A_in=np.zeros((0, nv)),
             b_in=np.zeros(0),
             lb=np.zeros(nv),

@@ -8,6 +8,7 @@ naming the file, the field and the problem.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from dataclasses import dataclass, field
@@ -30,6 +31,7 @@ from rolldrake.inputs.limits import (
     GRASP_POSITION_LIMIT,
     GRASP_RADIUS_RANGE,
     GRASP_RADIUS_RATIO_LIMIT,
+    GRASP_SPEED_LIMIT,
 )
 from rolldrake.inputs.safe_yaml import TOP, brief, load_yaml, shown
 
@@ -93,6 +95,9 @@ class Grasp:
     patch_radius: float = DEFAULT_PATCH_RADIUS
     source: str = "<memory>"
     object_index: dict = field(default_factory=dict, compare=False, repr=False)
+    #: the state Condition 3 is evaluated at: zeta-dot by coordinate name (others 0); None: at rest
+    zeta_dot: tuple[tuple[str, float], ...] | None = None
+    zeta_dot_field: str = field(default="state.zeta_dot", compare=False, repr=False)  # where it was given
 
     @property
     def m(self) -> int:
@@ -226,7 +231,7 @@ def grasp_from_dict(data, source: str = "<memory>") -> Grasp:
         data,
         "",
         required=("dimension", "friction", "objects", "finger_contacts"),
-        optional=("object_contacts", "object_friction", "zeta", "cone_edges", "patch_radius"),
+        optional=("object_contacts", "object_friction", "zeta", "cone_edges", "patch_radius", "state"),
     )
     dim = data["dimension"]
     if isinstance(dim, bool) or dim not in (2, 3):
@@ -353,6 +358,10 @@ def grasp_from_dict(data, source: str = "<memory>") -> Grasp:
         if len(set(zeta)) != len(zeta):
             rd.fail("zeta", "a coordinate is listed twice")
         zeta = tuple(zeta)
+    zeta_dot = None
+    if data.get("state") is not None:
+        rd.mapping(data["state"], "state", required=("zeta_dot",))
+        zeta_dot = read_zeta_dot(rd, data["state"]["zeta_dot"], "state.zeta_dot", index, dim)
 
     return Grasp(
         dimension=dim,
@@ -364,7 +373,35 @@ def grasp_from_dict(data, source: str = "<memory>") -> Grasp:
         patch_radius=patch,
         source=shown(source),
         object_index=index,
+        zeta_dot=zeta_dot,
     )
+
+
+def read_zeta_dot(rd: _Reader, value, where: str, index: dict, dim: int) -> tuple[tuple[str, float], ...]:
+    """A state block's zeta_dot: {'object.coordinate': value}, m/s (x, y, z) or rad/s
+    (phi, wx, wy, wz); whether each name is in zeta is checked by the analysis."""
+    if not isinstance(value, dict) or not value:
+        rd.fail(where, f"expected a mapping like {{left.phi: 3.0}}, got {brief(value)}")
+    coords = PLANAR_COORDS if dim == 2 else SPATIAL_COORDS
+    out = []
+    for name, v in value.items():
+        w = f"{where}.{name}"
+        if not isinstance(name, str) or "." not in name:
+            rd.fail(where, f"expected keys 'object.coordinate', got {brief(name)}")
+        obj, coord = name.rsplit(".", 1)
+        if obj not in index:
+            rd.fail(w, f"unknown object {brief(obj)}")
+        if coord not in coords:
+            rd.fail(w, f"unknown coordinate {brief(coord)} (one of {', '.join(coords)})")
+        out.append((name, rd.number(v, w, limit=GRASP_SPEED_LIMIT)))
+    return tuple(out)
+
+
+def with_zeta_dot(grasp: Grasp, values: dict, where: str = "--zeta-dot") -> Grasp:
+    """The grasp evaluated at another state (the command line's zeta-dot), checked as the file's."""
+    rd = _Reader(grasp.source)
+    zd = read_zeta_dot(rd, values, where, grasp.object_index, grasp.dimension)
+    return dataclasses.replace(grasp, zeta_dot=zd, zeta_dot_field=where)
 
 
 def _gap(a: GraspObject, b: GraspObject) -> float:

@@ -8,9 +8,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from rolldrake.analysis.cones import contact_cones
-from rolldrake.analysis.constraints import ConstraintMatrices, constraint_matrices, object_inertia
-from rolldrake.analysis.forces import Condition3, Condition3Problem, condition_3
-from rolldrake.analysis.grasp import Grasp
+from rolldrake.analysis.constraints import (
+    ConstraintMatrices,
+    constraint_matrices,
+    object_inertia,
+    velocity_acceleration,
+    velocity_terms,
+)
+from rolldrake.analysis.forces import Condition3, Condition3Problem, condition_3, dependency
+from rolldrake.analysis.grasp import Grasp, GraspError
 from rolldrake.analysis.lift import section_x
 from rolldrake.analysis.motion import Motion, motion
 from rolldrake.analysis.rank import Rank, numerical_rank, numerical_ranks, rank_and_null_space_qr
@@ -26,6 +32,7 @@ class Report:
     rank_D_O: Rank
     motion: Motion
     condition_3_result: Condition3 | None  # None when Condition 2 fails
+    state: dict | None = None  # zeta-dot by name Condition 3 was evaluated at; None: at rest
 
     @property
     def size_D_B(self) -> tuple[int, int]:
@@ -94,6 +101,7 @@ class Report:
             if c3 is None
             else [f"{'+' if d.sign > 0 else '-'}{self.motion.zeta[d.k]}" for d in c3.directions if not d.feasible],
             "zeta": list(self.motion.zeta),
+            "state": "rest" if self.state is None else {"zeta_dot": dict(self.state)},
             "sigma": {
                 "D_B": rank_info(self.rank_D_B),
                 "DL_DB": rank_info(self.rank_DL_DB),
@@ -112,7 +120,8 @@ def _min_z(c3: Condition3):
 
 
 def analyze(grasp: Grasp) -> Report:
-    """Full analysis of one grasp at its configuration (at rest)."""
+    """Full analysis of one grasp at its configuration, Condition 3 at rest
+    or at the grasp's state (`Grasp.zeta_dot`, `speed_terms`)."""
     cm = constraint_matrices(grasp)
     if grasp.m <= STRUCTURED_ABOVE:
         rank_DL_DB, rank_D_O, rank_D_B = numerical_ranks(cm.DL_DB, cm.D_O, cm.D_B)
@@ -126,7 +135,8 @@ def analyze(grasp: Grasp) -> Report:
     rank_D_O_full = rank_D_O.rank == cm.D_O.shape[0]
     c3 = None
     if rank_D_O_full:
-        problem = Condition3Problem(cm.D_LB, cm.D_O, M_B, mo.B, contact_cones(grasp), grasp.n)
+        h_hat, b = speed_terms(grasp, cm, mo, M_B)
+        problem = Condition3Problem(cm.D_LB, cm.D_O, M_B, mo.B, contact_cones(grasp), grasp.n, h_hat, b)
         c3 = condition_3(problem)
     return Report(
         grasp=grasp,
@@ -137,7 +147,31 @@ def analyze(grasp: Grasp) -> Report:
         rank_D_O=rank_D_O,
         motion=mo,
         condition_3_result=c3,
+        state=None if grasp.zeta_dot is None else dict(grasp.zeta_dot),
     )
+
+
+def zeta_dot_vector(grasp: Grasp, mo: Motion) -> np.ndarray:
+    """The grasp's zeta-dot in the order of zeta (unnamed coordinates 0)."""
+    values = dict(grasp.zeta_dot or ())
+    for name in values:
+        if name not in mo.zeta:
+            raise GraspError(
+                f"{grasp.source}: {grasp.zeta_dot_field}.{name}: not a coordinate of zeta ({', '.join(mo.zeta)})"
+            )
+    return np.array([values.get(z, 0.0) for z in mo.zeta])
+
+
+def speed_terms(grasp: Grasp, cm: ConstraintMatrices, mo: Motion, M_B: np.ndarray):
+    """(h-hat_B, b) of eqs. 19-20 at p_B-dot = B zeta-dot: h-hat_B = h_B + M_B a_v and
+    b = D_O M^-1 h_B - D_O-dot p_B-dot (eq. 10); (None, None) at rest."""
+    if grasp.zeta_dot is None:
+        return None, None
+    p_B_dot = mo.B @ zeta_dot_vector(grasp, mo)
+    h_B, DOdot_pB = velocity_terms(grasp, p_B_dot)
+    a_v = velocity_acceleration(cm.D_O, mo.E_B, DOdot_pB)
+    _, b = dependency(cm.D_LB, cm.D_O, M_B, h_B, DOdot_pB)
+    return h_B + M_B @ a_v, b
 
 
 #: Above this many objects the ranks come from the structure of the matrices
@@ -165,4 +199,6 @@ def condition_3_problem(grasp: Grasp) -> Condition3Problem:
     cm = constraint_matrices(grasp)
     I_M = cm.DL_DB.shape[1] - numerical_rank(cm.DL_DB).rank
     mo = motion(grasp, cm, I_M)
-    return Condition3Problem(cm.D_LB, cm.D_O, object_inertia(grasp), mo.B, contact_cones(grasp), grasp.n)
+    M_B = object_inertia(grasp)
+    h_hat, b = speed_terms(grasp, cm, mo, M_B)
+    return Condition3Problem(cm.D_LB, cm.D_O, M_B, mo.B, contact_cones(grasp), grasp.n, h_hat, b)

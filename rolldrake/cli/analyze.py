@@ -42,11 +42,20 @@ def format_table(rows: list[dict], label=lambda d: d["file"]) -> str:
 
 def cmd_analyze(args) -> int:
     from rolldrake.analysis import analyze, load_grasp
+    from rolldrake.analysis.grasp import with_zeta_dot
 
     status, rows, pushes = 0, [], []
+    speed = None
+    if args.zeta_dot:
+        speed = parse_zeta_dot(args.zeta_dot)
+        if isinstance(speed, str):
+            print(f"error: --zeta-dot: {speed}", file=sys.stderr, flush=True)
+            return EXIT_BAD_INPUT
     for path in args.files:
         try:
             grasp = load_grasp(path)
+            if speed is not None:
+                grasp = with_zeta_dot(grasp, speed)
             d = analyze(grasp).to_dict()
         except GraspError as e:
             print(f"error: {e}", file=sys.stderr, flush=True)
@@ -64,11 +73,36 @@ def cmd_analyze(args) -> int:
     if rows:
         print(format_table(rows))
         for d in rows:
+            if d["state"] != "rest":
+                print(f"{d['file']}: Condition 3 evaluated at {format_state(d['state'])}")
             if d["infeasible_directions"]:
                 print(f"{d['file']}: Condition 3 fails for zeta-ddot = {', '.join(d['infeasible_directions'])}")
         for f, x in pushes:
             print(format_push(f, x))
     return status
+
+
+def parse_zeta_dot(items: list[str]) -> dict | str:
+    """NAME=VALUE items of --zeta-dot as a mapping, or the problem in words."""
+    out = {}
+    for item in items:
+        name, eq, value = item.partition("=")
+        if not eq or not name:
+            return f"expected NAME=VALUE (e.g. left.phi=3), got {item!r}"
+        try:
+            out[name] = float(value)
+        except ValueError:
+            return f"{name}: expected a number, got {value!r}"
+    return out
+
+
+def format_state(state: dict | str) -> str:
+    """The state line: 'rest' or zeta-dot by name, m/s or rad/s."""
+    if state == "rest":
+        return "rest"
+    units = {"phi": "rad/s", "wx": "rad/s", "wy": "rad/s", "wz": "rad/s"}
+    parts = [f"{k} {v:+.4g} {units.get(k.rsplit('.', 1)[1], 'm/s')}" for k, v in state["zeta_dot"].items()]
+    return "zeta-dot " + ", ".join(parts) + " (other coordinates of zeta 0)"
 
 
 def format_push(f: str, x: dict) -> str:
@@ -88,4 +122,11 @@ def register(sub) -> None:
     p = sub.add_parser("analyze", help="dimensions and Conditions 1-3 of grasp files")
     p.add_argument("files", nargs="+", metavar="FILE")
     p.add_argument("--json", action="store_true", help="one JSON object per line per file")
+    p.add_argument(
+        "--zeta-dot",
+        action="append",
+        metavar="NAME=VALUE",
+        help="evaluate Condition 3 at this zeta-dot (repeatable; a coordinate of zeta, m/s or rad/s; "
+        "replaces the file's state:); default: the file's state, else at rest",
+    )
     p.set_defaults(func=cmd_analyze)

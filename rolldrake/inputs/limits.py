@@ -122,6 +122,7 @@ GRASP_DIRECTION_LIMIT = 1e6  # |component| of a 3-D direction
 GRASP_PATCH_LIMIT = 1.0  # m, patch_radius in [0, 1]
 GRASP_CONE_EDGES_RANGE = (3, 64)
 GRASP_MAX_NAME = 64  # characters of an object's or finger's name
+GRASP_SPEED_LIMIT = 1e4  # m/s or rad/s, |state.zeta_dot component| (docs/decisions/condition-3-at-speed.md)
 #: At most this many objects and finger contacts (analyze's cost grows with them; bench/analysis.py).
 GRASP_MAX_OBJECTS = 1000
 GRASP_MAX_FINGERS = 4000
@@ -174,4 +175,5 @@ def grasp_table() -> list[tuple[str, str]]:
         ("finger_contacts[].friction", mu),
         ("cone_edges", f"an integer from {GRASP_CONE_EDGES_RANGE[0]} to {GRASP_CONE_EDGES_RANGE[1]}"),
         ("patch_radius", f">= 0 and <= {GRASP_PATCH_LIMIT:g} m"),
+        ("state.zeta_dot.*", f"within +-{GRASP_SPEED_LIMIT:g} m/s or rad/s; keys: coordinates of zeta"),
     ]

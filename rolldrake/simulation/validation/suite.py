@@ -12,6 +12,7 @@ from pathlib import Path
 
 from rolldrake.simulation.outputs.validation_plot import plot_validation
 from rolldrake.simulation.runs import output
+from rolldrake.simulation.validation.at_speed import at_speed_rows
 from rolldrake.simulation.validation.conditions import condition_1_rows, condition_3_rows
 from rolldrake.simulation.validation.forces import contact_force_rows
 from rolldrake.simulation.validation.ideal import ideal_model_rows
@@ -32,6 +33,7 @@ class Settings:
     ellipse: float = 1.0
     locked: float = 0.1
     condition_3: float = 0.3
+    at_speed: float = 0.1  # the condition_3 topic's spinning pair (validation.at_speed)
     ideal: float = 1.0
     models: tuple[str, ...] = ("point", "hydroelastic")
     condition_models: tuple[str, ...] = ("point", "hydroelastic")  # of the Condition 1 and 3 runs
@@ -80,6 +82,9 @@ def run_suite(settings: Settings | None = None, topics=TOPICS, progress=None) ->
         say(f"Table I (a) and (c), left.y dropped at 0.3, 1 and 1.5 g, the threshold bisected ({st.condition_3:g} s)")
         r3, curves["condition_3"] = condition_3_rows(st.condition_3, st.condition_models)
         rows += r3
+        say(f"Condition 3 at speed: a squeezed pair spinning at 0.8 and 1.25 of its critical speed ({st.at_speed:g} s)")
+        ra, curves["condition_3 at speed"] = at_speed_rows(st.at_speed)
+        rows += ra
     if "ideal_model" in topics:
         say(f"the ideal model (bilateral rolling) and Drake with k_d = 0 ({st.ideal:g} s)")
         ri, curves["ideal_model"] = ideal_model_rows(st.ideal, {m: fig6_runs[m] for m in st.models if m in fig6_runs})
