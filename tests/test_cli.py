@@ -186,3 +186,31 @@ def test_flags_are_named_in_errors_found_later(capsys, tmp_path):
         assert main(["track", *argv, "--out", str(tmp_path / "o")]) == 2
         err = capsys.readouterr().err
         assert len(err.strip().splitlines()) == 1 and err.startswith(says), err
+
+
+def test_zeta_dot_state_is_reported_and_rest_table_unchanged():
+    f = str(GRASPS / "fig3c.yaml")
+    rest = run("analyze", f)
+    out = run("analyze", f, "--zeta-dot", "left.phi=3", "--zeta-dot", "right.y=0.3")
+    assert rest.returncode == 0 and out.returncode == 0, out.stderr
+    assert out.stdout.splitlines()[:3] == rest.stdout.splitlines()[:3]  # Table I's row: the same cells
+    assert "evaluated at" not in rest.stdout
+    assert f"{f}: Condition 3 evaluated at zeta-dot left.phi +3 rad/s, right.y +0.3 m/s" in out.stdout
+    js = json.loads(run("analyze", f, "--json", "--zeta-dot", "left.phi=3").stdout)
+    assert js["state"] == {"zeta_dot": {"left.phi": 3.0}}
+    assert json.loads(run("analyze", f, "--json").stdout)["state"] == "rest"
+
+
+@pytest.mark.parametrize(
+    "arg,message",
+    [
+        ("left.phi", "error: --zeta-dot: expected NAME=VALUE (e.g. left.phi=3), got 'left.phi'"),
+        ("left.phi=abc", "error: --zeta-dot: left.phi: expected a number, got 'abc'"),
+        ("left.phi=1e9", "--zeta-dot.left.phi: must be within +-10000, got 1e+09"),
+        ("right.x=1", "--zeta-dot.right.x: not a coordinate of zeta (left.x, left.y, left.phi, right.y)"),
+    ],
+)
+def test_bad_zeta_dot_is_one_line_exit_2(arg, message):
+    out = run("analyze", str(GRASPS / "fig3c.yaml"), "--zeta-dot", arg)
+    assert out.returncode == 2
+    assert len(out.stderr.splitlines()) == 1 and message in out.stderr
