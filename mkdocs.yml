@@ -87,6 +87,7 @@ nav:
       - decisions/rank-tolerance.md
       - decisions/friction-cone-edges.md
       - decisions/condition-3-program.md
+      - decisions/condition-3-at-speed.md
       - decisions/friction-margin.md
       - decisions/table-i-configurations.md
       - decisions/hands-and-physical-numbers.md

@@ -124,7 +124,8 @@ def test_bounded_grasp_moves_with_speed():
     g = rolldrake.load_grasp(GRASPS / "fig9.yaml")
     z = [rolldrake.analyze(with_zeta_dot(g, {"o1.phi": w})).to_dict()["lp_z_min"] for w in (0.0, 3.0)]
     assert abs(z[0] - rolldrake.analyze(g).to_dict()["lp_z_min"]) < 1e-9  # same LPs
-    assert z[1] < z[0] - 1.0  # 3 rad/s takes about 8 units off (-15.7 vs -7.85)
+    # the values docs/decisions/condition-3-at-speed.md quotes, to their printed digits
+    assert abs(z[0] - -7.85) < 5e-3 and abs(z[1] - -15.7) < 5e-2
 
 
 def test_pair_object_force_is_F_minus_m_R_omega_squared():
