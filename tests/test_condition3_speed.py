@@ -186,3 +186,20 @@ def test_state_in_the_file_is_what_json_reports(tmp_path):
     f.write_text(yaml.safe_dump(d))
     out = json.loads(json.dumps(rolldrake.analyze(rolldrake.load_grasp(f)).to_dict()))
     assert out["state"] == {"zeta_dot": {"left.phi": 3.0}}
+
+
+def test_condition_3_along_logged_states():
+    """The tracking summary's helper: samples, the fastest state, verdicts at each."""
+    from rolldrake.analysis.report import condition_3_along
+
+    g = rolldrake.load_grasp(GRASPS / "fig3c.yaml")
+    zeta = ("left.x", "left.y", "left.phi", "right.y")
+    zd = np.zeros((50, 4))
+    zd[30] = [0.0, -0.5, 5.0, 0.5]  # the fastest sample, not on the even spacing
+    out = condition_3_along(g, zeta, zd, most=5)
+    assert out["samples"] == 6 and out["holds_at_all"] is True
+    assert out["fastest"]["sample"] == 30 and out["fastest"]["zeta_dot"]["left.phi"] == 5.0  # exact: copied
+    g9 = rolldrake.load_grasp(GRASPS / "fig9.yaml")
+    z9 = rolldrake.analyze(g9).motion.zeta
+    assert condition_3_along(g9, z9, np.ones((3, 3)))["holds_at_all"] is False
+    assert condition_3_along(g, zeta, np.zeros((0, 4)))["samples"] == 0

@@ -3,6 +3,7 @@ I_M, I_I, I_IO (eqs. 4, 14, 15) and Conditions 1-3 (eqs. 7, 12, 21)."""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -202,3 +203,29 @@ def condition_3_problem(grasp: Grasp) -> Condition3Problem:
     M_B = object_inertia(grasp)
     h_hat, b = speed_terms(grasp, cm, mo, M_B)
     return Condition3Problem(cm.D_LB, cm.D_O, M_B, mo.B, contact_cones(grasp), grasp.n, h_hat, b)
+
+
+def condition_3_along(grasp: Grasp, zeta: tuple[str, ...], zeta_dots: np.ndarray, most: int = 20) -> dict:
+    """Condition 3 at logged states (rows of zeta_dots, in the order of zeta) at the grasp's
+    configuration: at most `most` evenly spaced samples plus the fastest one (largest |zeta-dot|).
+    Returns the samples, whether it held at all of them, and the fastest state's verdict and min lambda_1."""
+    zeta_dots = np.asarray(zeta_dots, float)
+    if not len(zeta_dots):
+        return {"samples": 0, "holds_at_all": None, "fastest": None}
+    fastest = int(np.argmax(np.linalg.norm(zeta_dots, axis=1)))
+    picks = sorted(set(np.linspace(0, len(zeta_dots) - 1, min(most, len(zeta_dots))).astype(int)) | {fastest})
+    verdicts = {}
+    for k in picks:
+        r = analyze(dataclasses.replace(grasp, zeta=tuple(zeta), zeta_dot=tuple(zip(zeta, map(float, zeta_dots[k])))))
+        verdicts[k] = r
+    top = verdicts[fastest]
+    return {
+        "samples": len(picks),
+        "holds_at_all": all(bool(r.condition_3) for r in verdicts.values()),
+        "fastest": {
+            "sample": fastest,
+            "zeta_dot": dict(top.state),
+            "condition_3": top.condition_3,
+            "lp_z_min": None if top.condition_3_result is None else _min_z(top.condition_3_result),
+        },
+    }

@@ -17,7 +17,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from rolldrake.analysis.grasp import Grasp
-from rolldrake.analysis.report import Report
+from rolldrake.analysis.report import Report, condition_3_along
 from rolldrake.inputs.errors import InputError
 from rolldrake.simulation.plant.hand import Hand
 from rolldrake.simulation.plant.initial import initial_state, object_poses
@@ -312,10 +312,20 @@ def summarize(ts: TrackingSystem, sc: Scenario, root, log, wall, failure) -> dic
         "interrupted": failure_kind(failure) == "interrupted",
         "failure": failure,
         "failure_kind": failure_kind(failure),
+        "condition_3_at_speed": condition_3_on_log(ts, log),
         "internal_force_qp_failures": ts.controller.qp_failures(ts.controller.GetMyContextFromRoot(root)),
         "wall_time": wall,
         "realtime_factor": t_end / wall if wall > 0 else None,
     }
+
+
+def condition_3_on_log(ts: TrackingSystem, log) -> dict:
+    """Condition 3 at the run's logged zeta-dot (finite differences of the true zeta), at the grasp's
+    configuration (`analysis.report.condition_3_along`; docs/decisions/condition-3-at-speed.md)."""
+    if len(log["t"]) < 2:
+        return condition_3_along(ts.grasp, tuple(ts.zeta), np.zeros((0, len(ts.zeta))))
+    zeta_dot = np.gradient(log["zeta"], log["t"], axis=0)
+    return condition_3_along(ts.grasp, tuple(ts.zeta), zeta_dot)
 
 
 def sensing_summary(ts: TrackingSystem, sc: Scenario, log) -> dict:
