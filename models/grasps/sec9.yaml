@@ -3,8 +3,9 @@
 # the third link of its fingers. Which finger touches which disc and where is
 # not in the paper (docs/decisions/hands-and-physical-numbers.md): f1 from below-left and f2 from
 # above-left hold the left disc against the right one, f3 pushes the right
-# disc from the right. With normals through the centres, all three finger
-# forces nearly push along their normals (margin 0.91). 10 g discs.
+# disc from the right. The normals pass through the centres, so a squeeze
+# along them holds the discs without friction (the friction margin that
+# `rolldrake analyze` prints is 1; docs/decisions/friction-margin.md). 10 g discs.
 dimension: 2
 friction: 0.5
 objects:
