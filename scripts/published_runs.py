@@ -42,6 +42,24 @@ COMMANDS = {
     "analyze_my_grasp": (".venv/bin/rolldrake analyze my_grasp.yaml", True, True, None),
     "track_fig6": (".venv/bin/rolldrake track", False, False, "out/track"),
     "experiment_sec9": (".venv/bin/rolldrake experiment", False, False, "out/experiment"),
+    "track_out_of_reach": (
+        ".venv/bin/rolldrake track --scenario models/scenarios/fig6.yaml --move right.y=0.02",
+        False,
+        False,
+        None,
+    ),
+    "track_off_the_pad": (
+        ".venv/bin/rolldrake track --scenario models/scenarios/fig6.yaml --move right.y=-0.05",
+        False,
+        False,
+        None,
+    ),
+    "track_ranges_fig6": (
+        ".venv/bin/rolldrake track --ranges --scenario models/scenarios/fig6.yaml",
+        False,
+        False,
+        None,
+    ),
     "track_my_grasp": (".venv/bin/rolldrake track --grasp my_grasp.yaml --move disc.phi=0.2", False, True, "out/track"),
     "track_my_grasp_both": (
         ".venv/bin/rolldrake track --grasp my_grasp.yaml --move disc.y=0.01 --move disc.phi=0.2 --out out/my_grasp",
@@ -80,6 +98,12 @@ COMMANDS = {
         False,
         True,
         "out/my_grasp3",
+    ),
+    "map_fig3c": (
+        ".venv/bin/rolldrake map models/maps/fig3c_angle_friction.yaml --out out/map",
+        False,
+        False,
+        "out/map",
     ),
     "track_sdf": (
         ".venv/bin/rolldrake track --grasp models/grasps/fig3c.yaml --hand models/hand_fig3c.sdf "

@@ -97,6 +97,10 @@ def test_a_marker_is_filled_from_its_source(gen_docs):
     assert gen_docs.number_value("published.json#analyze/fig3a/margin|.3f") == "0.000"
     assert gen_docs.number_value("published.json#analyze/sec9/I_M") == "4"  # Section IX: I_M = 4 (eq. 27)
     assert gen_docs.number_value("runs/experiment_point/summary.json#expected_lag/right.y|*1e3:.2f") == "0.94"
+    # any JSON under docs/data/ serves, with no code (the lift sweep's counts, the hand set's ...)
+    hand_set = json.loads((ROOT / "docs" / "data" / "hand_set.json").read_text())
+    assert gen_docs.number_value("hand_set.json#hands") == str(hand_set["hands"])
+    assert gen_docs.number_value("hand_set.json#rows/0/grasp") == str(hand_set["rows"][0]["grasp"])
 
 
 def test_the_record_holds_every_command(published_runs, record):
@@ -143,3 +147,31 @@ def test_grasp_files_quote_the_margin_analyze_prints(record):
         )
         for quoted in re.findall(r"\bmargin\b(?!\.md)\D{0,40}?(\d+(?:\.\d+)?)", comments):
             assert abs(float(quoted) - report["margin"]) < 5e-4, f"models/grasps/{name}.yaml quotes margin {quoted}"
+
+
+# A console block outside the markers with a line a run prints (not the `$` line) is a typed number.
+RUN_OUTPUT = re.compile(
+    r"final error|rows with a verdict|rows pass|Cond\.1|realtime factor|TABLE I|rise left|runs in|cells in"
+)
+# Typed on purpose, each with its reason:
+TYPED = {
+    # the lift pages' outputs: rebuilt by the lift work, its numbers to come from docs/data JSON there
+    ("README.md", "$ .venv/bin/rolldrake lift"),
+    ("docs/how-to/lift.md", "$ .venv/bin/rolldrake lift"),
+    # a sweep of 363 runs takes minutes on 2 workers; not rerun for the docs yet
+    ("docs/how-to/sweep.md", "$ .venv/bin/rolldrake sweep"),
+}
+
+
+def test_run_outputs_in_the_pages_are_recorded(gen_docs):
+    """Console blocks that show what a run printed sit inside a marker (or are listed in TYPED with why)."""
+    typed = []
+    for page in gen_docs.number_pages():
+        rel = str(page.relative_to(ROOT))
+        text = gen_docs.NUMBER.sub("", page.read_text())
+        for block in re.findall(r"```console\n(.*?)```", text, re.S):
+            lines = block.splitlines()
+            if any(not line.startswith("$") and RUN_OUTPUT.search(line) for line in lines):
+                if not any(rel == p and any(line.startswith(c) for line in lines) for p, c in TYPED):
+                    typed.append(f"{rel}: {lines[0]}")
+    assert not typed, "run output typed into a page (record it in scripts/published_runs.py):\n" + "\n".join(typed)
