@@ -3,7 +3,7 @@ what the code gives (docs/decisions/published-numbers.md).
 
 (a) Regeneration drift: each `<!-- num:SOURCE#PATH|SPEC -->value<!-- /num -->` marker of README.md and
 the hand-written docs pages holds exactly what scripts/gen_docs.py renders from docs/data/SOURCE.
-(b) Rerun drift: the quick commands of docs/data/published.json (the analyses) are run again, as
+(b) Rerun drift: the quick commands of docs/data/published.json (the analyses, two refusals) are run again, as
 scripts/published_runs.py runs them, and must print the committed output within the noise stated in
 `NOISE`; `analyze --json` of every shipped grasp must give the recorded report.
 """
