@@ -116,4 +116,5 @@ nav:
       - decisions/input-limits.md
       - decisions/workspace-check.md
       - decisions/zeta-sensing.md
+      - decisions/published-numbers.md
   - Performance: performance.md
