@@ -235,6 +235,11 @@ def _num(x) -> str:
     return str(x)
 
 
+def _budget(budget) -> str:
+    """A row's error budget as 'term value + ...' ('-': none, e.g. a yes/no row)."""
+    return " + ".join(f"{k} {v:.3g}" for k, v in budget) if budget else "-"
+
+
 def validation_markdown(doc: dict) -> tuple[str, str]:
     """The full table and the per-topic summary of a validation.json (rows of
     kind "measured" have no verdict: listed, never counted)."""
@@ -256,13 +261,17 @@ def validation_markdown(doc: dict) -> tuple[str, str]:
         f"{passed} of {n - measured} rows with a verdict pass, {failed} fail; "
         f"{measured} rows are measured differences with no verdict.\n",
     ]
-    full.append("| topic | comparison | contact | predicted | measured | largest error | tolerance | unit | passed |")
-    full.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    full.append(
+        "| topic | comparison | contact | predicted | measured | largest error | tolerance | budget (term value) "
+        "| unit | passed |"
+    )
+    full.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in rows:
         ok = "measured" if r.get("kind", "verdict") == "measured" else ("yes" if r["passed"] else "**no**")
         full.append(
             f"| {r['topic']} | {_cell(r['name'])} | {_cell(r['contact_model'])} | {_num(r['predicted'])} | "
-            f"{_num(r['measured'])} | {_num(r['error'])} | {_num(r['tolerance'])} | {_cell(r.get('unit', ''))} | {ok} |"
+            f"{_num(r['measured'])} | {_num(r['error'])} | {_num(r['tolerance'])} | "
+            f"{_cell(_budget(r.get('budget')))} | {_cell(r.get('unit', ''))} | {ok} |"
         )
     return "\n".join(full) + "\n", "\n".join(summary) + "\n"
 

@@ -96,7 +96,7 @@ def test_quick_validation_rows_carry_the_physics(quick):
         "fig3a (Condition 3 fails): left.y down 1.7 cm, peak 1 g; followed (1) or not (0)",
         "fig3a (Condition 3 fails): left.y down 2.5 cm, peak 1.5 g; followed (1) or not (0)",
     ]
-    (th,) = [r for r in rows if r["name"].startswith("fig3a: threshold")]
+    (th,) = [r for r in rows if r["name"].startswith("fig3a: threshold peak of the downward move,")]
     # located, not bracketed: the bisection's bracket is at most C3_RES = 0.025 g wide
     assert th["passed"] and th["tolerance"] <= 0.025 / 2 + 0.05 + 1e-9 and 0.3 < th["measured"] < 1.0
     ideal = [r for r in rows if r["name"].startswith("ideal model, k_d = 0")]
@@ -104,6 +104,51 @@ def test_quick_validation_rows_carry_the_physics(quick):
     (kd0,) = [r for r in rows if r["name"].startswith("Drake point contact, k_d = 0")]
     # the ideal model's k_d = 0 forces pull, Drake's contacts let go
     assert kd0["predicted"] == 0.0 and kd0["measured"] == 0.0  # exact: outcome flags, float(bool)
+
+
+#: the topics whose verdicts carry an error budget (contact_kinematics' rows may still have none)
+BUDGETED = ("motion", "contact_force", "condition_1", "condition_3", "ideal_model")
+
+
+def test_every_tolerance_is_its_budget(quick):
+    """Every verdict of the budgeted topics with a tolerance has its error budget
+    written beside it, whose sum is the tolerance; a yes/no row has neither."""
+    rows = json.loads((quick[1] / "validation.json").read_text())["rows"]
+    seen = 0
+    for r in rows:
+        if r["topic"] not in BUDGETED or r["kind"] != "verdict":
+            continue
+        if r["tolerance"] == 0.0:  # exact: a yes/no outcome row is built with tolerance 0.0
+            assert r["budget"] == [], r["name"]
+            continue
+        seen += 1
+        assert r["budget"] and all(isinstance(k, str) and v >= 0 for k, v in r["budget"]), r["name"]
+        # the sum of the terms as written, up to rounding of a few floats
+        assert r["tolerance"] == pytest.approx(sum(v for _, v in r["budget"]), rel=1e-12), r["name"]
+    assert seen >= 20
+    # eq. 11's budget is fixed per contact model: it does not grow with the measured force (as 5 % of it did)
+    from rolldrake.simulation.validation.forces import FORCE_BUDGET
+
+    forces = [r for r in rows if r["topic"] == "contact_force"]
+    assert forces and all(r["budget"] == [list(t) for t in FORCE_BUDGET["point"].items()] for r in forces)
+
+
+def test_a_row_takes_a_budget_or_a_tolerance():
+    """The Row API: `budget=` (term, value) pairs give the tolerance as their sum; `tolerance=` alone still
+    works (an empty budget, as the contact_kinematics rows have until theirs is written); both is an error."""
+    from rolldrake.simulation.validation.rows import budget_text, series_row, value_row
+
+    w = value_row("x", "n", 1.0, 1.02, budget={"time step": 0.01, "compliance": 0.005}, unit="m", contact_model="p")
+    assert (
+        not w.passed
+        and w.tolerance == pytest.approx(0.015)
+        and w.budget == (("time step", 0.01), ("compliance", 0.005))
+    )
+    assert budget_text(w.budget) == "time step 0.01 + compliance 0.005"
+    old = series_row("x", "n", np.zeros(3), np.full(3, 1e-3), tolerance=2e-3, unit="m", contact_model="p")
+    assert old.passed and old.budget == () and budget_text(old.budget) == "-"
+    with pytest.raises(ValueError):
+        value_row("x", "n", 1.0, 1.0, tolerance=0.1, budget={"a": 0.1}, unit="m", contact_model="p")
 
 
 def test_kernel_acceleration_of_fig3b_is_a_rolling_disc():

@@ -14,15 +14,9 @@ DATA = Path(__file__).resolve().parents[1] / "docs" / "data" / "mutations.json"
 
 #: mutations the fast rows do not catch, and why (docs/decisions/validation-tolerances.md, "Mutations")
 NOT_CAUGHT = {
-    # equivalent: two discs of equal mass under uniform gravity accelerate alike, D_O M_B^-1 h_B = 0
+    # equivalent, for any grasp of discs under uniform gravity: M_B^-1 h_B is the same translation g of every
+    # object, which moves no contact point relative to another, so D_O M_B^-1 h_B = 0 and no row can see it
     "eq11_no_gravity",
-    # D_O-dot p_B-dot (centripetal) is 5 % of eq. 11's tolerance in the slow Fig. 6 motion
-    "eq11_no_DOdot",
-    # 10 % of a radius in D_O moves eq. 6's right.phi-dot by ~9 mm/s, under the rows' compliance-widened tolerance
-    "D_O_radius_i",
-    "D_O_radius_l",
-    # the edge n - mu t binds in no fast row (Fig. 3(a)'s threshold is set by the other side of the cone)
-    "cone_edge_0",
 }
 
 
@@ -32,7 +26,7 @@ def table():
 
 
 def test_unmutated_fast_rows_pass(table):
-    assert table["baseline_failed"] == [] and table["rows"] == 10
+    assert table["baseline_failed"] == [] and table["rows"] == 11
 
 
 @pytest.mark.parametrize("name", sorted(set(M.mutations({}).keys())))
@@ -45,11 +39,16 @@ def test_each_mutation_is_caught_or_known(table, name):
 
 
 def test_the_rows_that_catch_them(table):
-    """Which rows catch what (a sign of eq. 6 by eq. 6's rows, eq. 11's term by eq. 11's, the cone by the threshold)."""
+    """Which rows catch what (a sign of eq. 6 by eq. 6's rows, eq. 11's terms by eq. 11's, a radius 10 % off by
+    eq. 6's right.phi-dot, each cone edge by the threshold of the move it binds in)."""
     caught = {k: m["caught_by"] for k, m in table["mutations"].items()}
-    assert all(r.startswith("eq. 6") for r in caught["eq6_sign"] + caught["B_transposed"] + caught["D_O_radius_l_50"])
-    assert caught["eq11_no_fingers"] and all(r.startswith("eq. 11") for r in caught["eq11_no_fingers"])
+    assert all(r.startswith("eq. 6") for r in caught["eq6_sign"] + caught["B_transposed"])
+    for radius in ("D_O_radius_i", "D_O_radius_l", "D_O_radius_l_50"):
+        assert "eq. 6 p_B-dot = B zeta-dot: right.phi-dot (not in zeta)" in caught[radius]
+    for term in ("eq11_no_fingers", "eq11_no_DOdot"):
+        assert caught[term] and all(r.startswith("eq. 11") for r in caught[term])
     assert caught["cone_edge_1"] == ["fig3a: threshold peak of the downward move"]
+    assert caught["cone_edge_0"] == ["fig3a: threshold peak of the downward move of right.y"]
     # the equivalent mutant changes nothing at all (exact: the term is zero, up to rounding of a zero sum)
     assert table["mutations"]["eq11_no_gravity"]["largest_rise_of_error_over_tolerance"] < 1e-3
 

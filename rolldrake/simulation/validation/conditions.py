@@ -13,9 +13,24 @@ from rolldrake.simulation.validation.forces import FORCE_ABS_TOL, FORCE_REL_TOL
 from rolldrake.simulation.validation.rows import Row, measured_row, outcome_row, value_row
 from rolldrake.simulation.validation.runs import locked_run, run
 
-#: Condition 1 tolerance on the accelerations [fraction of g]: the compliant
-#: contacts let the discs sag and ring while the squeeze settles
+#: Condition 1: a disc "moves" when its fitted |y-ddot| is above 2 LOCK_TOL g (the outcome rows)
 LOCK_TOL = 0.05
+#: Condition 1's error budget of the fitted accelerations (docs/decisions/validation-tolerances.md):
+#: how much of the start squeeze (runs.LOCK_SQUEEZE) the contacts may give back over the fit [m] (point: all of
+#: it; hydroelastic: from the 4 mm start to the 1.5 mm that 18 N press in), fitted as 2 d / T^2
+LOCK_GIVEN_BACK = {"point": 3e-4, "hydroelastic": 2.5e-3}
+#: the rigid acceleration is taken at the start; along the fall (3.3 cm in 0.1 s, the discs roll 0.33 rad) the
+#: grasp changes and so does the acceleration: a fraction of it (reference runs 0.8-1.5 % above)
+LOCK_FIT = 0.03
+
+
+def lock_budget(predicted: float, duration: float, model: str) -> dict:
+    """The error budget [m/s^2] of a Condition 1 acceleration row."""
+    return {
+        "compliance: squeeze given back, 2 d / T^2": 2 * LOCK_GIVEN_BACK[model] / duration**2,
+        "fitting window: rigid acceleration at the start": LOCK_FIT * abs(predicted),
+    }
+
 
 #: why a rolling grasp's compliant-contact acceleration is a measured row (no verdict): the rigid model has
 #: no rolling resistance, and no model of the patches' resistance is compared with it here
@@ -66,7 +81,7 @@ def condition_1_rows(duration: float, models=("point",)) -> tuple[list[Row], dic
                     f"{title}, {o.name}.y-ddot",
                     pred[3 * i + 1],
                     accel[3 * i + 1],
-                    tolerance=LOCK_TOL * g,
+                    budget=lock_budget(pred[3 * i + 1], duration, "point" if model == "point" else "hydroelastic"),
                     unit="m/s^2",
                     contact_model=model,
                     note=note,
@@ -88,16 +103,19 @@ C3_RES, C3_PROBES = 0.025, 6
 #: lags the commanded one (eq. 25 sampled at 4 ms, compliant contacts; measured
 #: in the followed probes, docs/decisions/validation-tolerances.md)
 C3_LAG = 0.05
+#: the other disc's move, per grasp: its threshold is set by the other edge of a finger's cone (eq. 16), which
+#: left.y's does not test (the mutation "cone_edge_0"); bisected from C3_OTHER_START (followed, not followed)
+C3_OTHER, C3_OTHER_START = {"fig3a": "right.y"}, (0.3, 1.0)
 
 
-def _c3_run(name: str, model: str, peak_g: float, duration: float):
-    """Grasp `name` commanded left.y down along the minimum-jerk move peaking
-    at peak_g g; the run and left.y's commanded accelerations over the move."""
+def _c3_run(name: str, model: str, peak_g: float, duration: float, coord: str = "left.y"):
+    """Grasp `name` commanded `coord` (left.y) down along the minimum-jerk move peaking
+    at peak_g g; the run and the commanded accelerations of zeta over the move."""
     from rolldrake.simulation.runs.builders import minimum_jerk_moves
 
     delta = -peak_g * 9.81 * C3_T**2 / 5.7735
     sc = Scenario(
-        grasp=f"package://rolldrake/grasps/{name}.yaml", moves=[Move("left.y", delta, C3_START, C3_START + C3_T)]
+        grasp=f"package://rolldrake/grasps/{name}.yaml", moves=[Move(coord, delta, C3_START, C3_START + C3_T)]
     )
     # with fallback: a designed hand's pads that touch each other (rigid boxes) are point contacts, which the
     # run's checks then report as an unexpected contact, instead of Drake refusing the hydroelastic query
@@ -110,31 +128,33 @@ def _c3_run(name: str, model: str, peak_g: float, duration: float):
     return r, delta, acc
 
 
-def _need(grasp, zeta, peak_g: float, gravity) -> float:
+def _need(grasp, zeta, peak_g: float, gravity, coord: str = "left.y") -> float:
     """The rigid model's best smallest normal force at the move's two peak
-    accelerations (down at the start, up at the end: +-peak_g g on left.y)."""
+    accelerations (down at the start, up at the end: +-peak_g g on `coord`)."""
     a = np.zeros(len(zeta))
     out = np.inf
     for sign in (-1.0, 1.0):
-        a[zeta.index("left.y")] = sign * peak_g * 9.81
+        a[zeta.index(coord)] = sign * peak_g * 9.81
         out = min(out, min_normal_force_needed(grasp, a, gravity))
     return out
 
 
-def lp_threshold(grasp, zeta, gravity, top: float = 3.0) -> float:
+def lp_threshold(grasp, zeta, gravity, top: float = 3.0, coord: str = "left.y") -> float:
     """The smallest peak [g] of the move at which the rigid LP has no contact
     force inside the cones that pushes (bisection to 1e-4 g); inf when every
     peak up to `top` g has one (an internal force raises every normal force)."""
-    if _need(grasp, zeta, top, gravity) > 0:
+    if _need(grasp, zeta, top, gravity, coord) > 0:
         return np.inf
     lo, hi = 0.0, top
     while hi - lo > 1e-4:
         mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if _need(grasp, zeta, mid, gravity) > 0 else (lo, mid)
+        lo, hi = (mid, hi) if _need(grasp, zeta, mid, gravity, coord) > 0 else (lo, mid)
     return (lo + hi) / 2
 
 
-def drake_threshold(name: str, model: str, duration: float, followed: dict) -> tuple[float, float, dict]:
+def drake_threshold(
+    name: str, model: str, duration: float, followed: dict, coord: str = "left.y"
+) -> tuple[float, float, dict]:
     """Bisect in Drake the peak [g] at which the move is first not followed
     (contact lost, slip, ...), from `followed` (peak -> followed, the rows'
     runs): between the highest followed peak and the lowest one not followed,
@@ -148,7 +168,7 @@ def drake_threshold(name: str, model: str, duration: float, followed: dict) -> t
         if not np.isfinite(hi) or hi - lo <= C3_RES:
             break
         mid = round((lo + hi) / 2, 6)
-        r, _, _ = _c3_run(name, model, mid, duration)
+        r, _, _ = _c3_run(name, model, mid, duration, coord)
         seen[mid] = r.failure is None
     lo = max((p for p, ok in seen.items() if ok), default=0.0)
     hi = min((p for p, ok in seen.items() if not ok and p > lo), default=np.inf)
@@ -204,7 +224,20 @@ def condition_3_rows(duration: float, models=("point",)) -> tuple[list[Row], dic
             )
         lp = lp_threshold(last.ts.grasp, last.ts.zeta, last.sc.gravity)
         rows.append(threshold_row(name, model, lp, *drake_threshold(name, model, duration, followed)))
+        if name in C3_OTHER:
+            rows.append(other_threshold_row(name, model, duration))
     return rows, curves
+
+
+def other_threshold_row(name: str, model: str, duration: float) -> Row:
+    """The threshold row of the other disc's move (C3_OTHER), its bisection started from C3_OTHER_START."""
+    coord = C3_OTHER[name]
+    followed, last = {}, None
+    for peak_g in C3_OTHER_START:
+        last, _, _ = _c3_run(name, model, peak_g, duration, coord)
+        followed[peak_g] = last.failure is None
+    lp = lp_threshold(last.ts.grasp, last.ts.zeta, last.sc.gravity, coord=coord)
+    return threshold_row(name, model, lp, *drake_threshold(name, model, duration, followed, coord), coord=coord)
 
 
 def force_row(name: str, need: float, fmin: float, model: str) -> Row:
@@ -214,18 +247,23 @@ def force_row(name: str, need: float, fmin: float, model: str) -> Row:
         f"{name}: smallest normal force during that move (unique: I_I = 0)",
         need,
         fmin,
-        tolerance=FORCE_ABS_TOL + FORCE_REL_TOL * need,
+        budget={
+            "compliant contacts and the 4 ms sampled eq. 25": FORCE_ABS_TOL,
+            "the realized accelerations off the commanded ones (5 % of the force)": FORCE_REL_TOL * need,
+        },
         unit="N",
         contact_model=model,
     )
 
 
-def threshold_row(name: str, model: str, lp: float, lo: float, hi: float, seen: dict) -> Row:
+def threshold_row(name: str, model: str, lp: float, lo: float, hi: float, seen: dict, coord: str = "left.y") -> Row:
     """The threshold peak: the rigid LP's (`lp`) against Drake's bisection
     (`drake_threshold`'s lo, hi, seen), within half the last bracket plus
     C3_LAG; a threshold on one side only fails."""
     drake = (lo + hi) / 2 if np.isfinite(hi) else np.inf
-    tol = (hi - lo) / 2 + C3_LAG if np.isfinite(hi) else C3_LAG
+    budget = (("bisection: half the last bracket", (hi - lo) / 2),) if np.isfinite(hi) else ()
+    budget += (("realized peak overshoots the commanded one (C3_LAG)", C3_LAG),)
+    tol = sum(v for _, v in budget)
     probes = ", ".join(f"{p:.4g} g {'followed' if ok else 'not'}" for p, ok in sorted(seen.items()))
     if np.isfinite(lp) and np.isfinite(drake):
         err, passed = abs(drake - lp), abs(drake - lp) <= tol
@@ -233,7 +271,8 @@ def threshold_row(name: str, model: str, lp: float, lo: float, hi: float, seen: 
         err, passed = (0.0, True) if np.isfinite(lp) == np.isfinite(drake) else (np.inf, False)
     return Row(
         topic="condition_3",
-        name=f"{name}: threshold peak of the downward move, LP {_text(lp)} vs Drake {_text(drake)}",
+        name=f"{name}: threshold peak of the downward move{'' if coord == 'left.y' else ' of ' + coord}, "
+        f"LP {_text(lp)} vs Drake {_text(drake)}",
         predicted=float(lp) if np.isfinite(lp) else float(max(seen)),
         measured=float(drake) if np.isfinite(drake) else float(max(seen)),
         tolerance=float(tol),
@@ -241,6 +280,7 @@ def threshold_row(name: str, model: str, lp: float, lo: float, hi: float, seen: 
         error=float(err) if np.isfinite(err) else None,
         unit="g",
         contact_model=model,
+        budget=budget,
         note=f"Drake bracket [{lo:.4g}, {_text(hi)}] from the probes {probes}; LP to 1e-4 g "
         f"(a value 'none': no threshold, shown as the highest peak run)",
     )

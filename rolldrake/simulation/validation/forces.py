@@ -11,10 +11,30 @@ from rolldrake.simulation.systems.recorder import unpack
 from rolldrake.simulation.validation.rows import Row, series_row
 from rolldrake.simulation.validation.runs import Run
 
-#: tolerance of eq. 11: a fraction of the largest force between the objects
-#: plus an absolute part (docs/decisions/validation-tolerances.md: eq. 11 assumes D_O p_B-ddot +
-#: D_O-dot p_B-dot = 0, a compliant contact's depth accelerates)
+#: tolerance of the Condition 3 force rows (conditions.force_row): an absolute part plus a fraction of the force
 FORCE_REL_TOL, FORCE_ABS_TOL = 0.05, 0.3
+
+#: eq. 11's error budget [N] per contact model, the same for the normal and the tangential component
+#: (docs/decisions/validation-tolerances.md)
+FORCE_BUDGET = {
+    "point": {
+        # eq. 11 assumes D_O p_B-ddot + D_O-dot p_B-dot = 0; the compliant contact's depth accelerates:
+        # effective mass 0.5 kg (two 1 kg discs) x depth acceleration <= 0.05 m/s^2 (its rate, <= 1.6 mm/s in the
+        # reference run, changes within ~30 ms)
+        "compliance: depth acceleration": 0.025,
+        # the forces of a 1 ms step act on the geometry of its start, the state is its end: force <= 30 N x turn of
+        # the line of centres <= 0.1 rad/s (relative speed <= 0.02 m/s over 2 r = 0.2 m) x 1 ms
+        "time step": 0.003,
+        # D_O-dot by central differences with eps = 1e-6 along q-dot: O(eps^2)
+        "finite differences": 1e-6,
+    },
+    "hydroelastic": {
+        # the compliant discs press into each other at up to 28 mm/s within ~15 ms: 0.5 kg x 2 m/s^2
+        "compliance: depth acceleration": 1.0,
+        "time step": 0.003,
+        "finite differences": 1e-6,
+    },
+}
 
 
 def eq11_force(D_O, Minv, w_F, h_B, DOdot, pdot_B) -> np.ndarray:
@@ -67,7 +87,7 @@ def contact_force_rows(r: Run, t_from: float) -> tuple[list[Row], dict]:
         P, Mv = pred[:, 2 * c : 2 * c + 2], meas[:, 2 * c : 2 * c + 2]
         fn_p, fn_m = (P * n).sum(1), (Mv * n).sum(1)
         ft_p, ft_m = (P * tng).sum(1), (Mv * tng).sum(1)
-        tol = FORCE_ABS_TOL + FORCE_REL_TOL * float(np.max(np.abs(fn_m)))
+        budget = FORCE_BUDGET["point" if model == "point" else "hydroelastic"]
         name = f"{grasp.objects[oc.i].name}-{grasp.objects[oc.l].name}"
         for part, p_, m_ in (("normal", fn_p, fn_m), ("tangential", ft_p, ft_m)):
             rows.append(
@@ -76,7 +96,7 @@ def contact_force_rows(r: Run, t_from: float) -> tuple[list[Row], dict]:
                     f"eq. 11 force between {name}: {part}",
                     p_,
                     m_,
-                    tolerance=tol,
+                    budget=budget,
                     unit="N",
                     contact_model=model,
                 )

@@ -10,13 +10,21 @@ import numpy as np
 from rolldrake.simulation.validation.rows import Row, measured_row, outcome_row, series_row, value_row
 from rolldrake.simulation.validation.runs import run, validation_scenario
 
-#: tolerance of the ideal model against the linear error dynamics, a fraction
-#: of each component's initial error: eq. 26 leaves out B-dot zeta-dot
-IDEAL_TOL = 0.03
-#: the same for Drake's contact with the internal-force command: the 4 ms
-#: sampled controller alone moves the error by up to 6 % of the initial
-#: error (measured in the ideal model), compliance and the squeeze add to it
-DRAKE_TOL = 0.15
+#: error budget of the ideal model against the linear error dynamics, fractions of each component's initial
+#: error (docs/decisions/validation-tolerances.md)
+IDEAL_BUDGET = {
+    "eq. 26 leaves out B-dot zeta-dot": 0.03,  # measured 1.5 % on x_B1 in the reference run
+    "solver: RK3 accuracy": 1e-6,  # the integrator's relative accuracy (simulate_ideal)
+}
+#: the same for Drake's contact with the internal-force command
+DRAKE_BUDGET = {
+    "eq. 26 leaves out B-dot zeta-dot": 0.03,
+    "time step: eq. 25 sampled at 4 ms": 0.065,  # moves the ideal model's error by up to 6.4 % of the initial one
+    "compliance and the squeeze (N_B k_B at 0.02 s)": 0.055,  # the rest of the reference run's 12 %
+}
+IDEAL_TOL, DRAKE_TOL = sum(IDEAL_BUDGET.values()), sum(DRAKE_BUDGET.values())
+#: the ideal model's drift [m]: Baumgarte correction (a = 100/s) against the integrator's accuracy
+DRIFT_BUDGET = {"solver: Baumgarte a = 100/s with RK3 accuracy 1e-6": 1e-6}
 
 #: the note of the compliant-contact rows against the linear error dynamics, which are measured with no
 #: verdict: the patches' rolling resistance is not in eqs. 25-26 (docs/decisions/validation-tolerances.md)
@@ -38,13 +46,14 @@ def linear_error(t, d0, kp, kv) -> np.ndarray:
     return out
 
 
-def _error_rows(title: str, zeta, predicted, measured, tolerance, contact_model: str) -> list[Row]:
+def _error_rows(title: str, zeta, predicted, measured, budget, d0, contact_model: str) -> list[Row]:
     """One ideal_model row per zeta component: its error against the linear
-    error dynamics (`tolerance` None: measured rows with no verdict)."""
+    error dynamics, within `budget` (fractions) of its initial error `d0`
+    (`budget` None: measured rows with no verdict)."""
     rows = []
     for c, name in enumerate(zeta):
         label, unit = f"{title}: delta {name} against the linear error dynamics", "rad" if name.endswith("phi") else "m"
-        if tolerance is None:
+        if budget is None:
             row = measured_row(
                 "ideal_model",
                 label,
@@ -60,7 +69,7 @@ def _error_rows(title: str, zeta, predicted, measured, tolerance, contact_model:
                 label,
                 predicted[:, c],
                 measured[:, c],
-                tolerance=tolerance[c],
+                budget={k: f * abs(d0[c]) for k, f in budget.items()},
                 unit=unit,
                 contact_model=contact_model,
             )
@@ -87,7 +96,7 @@ def ideal_model_rows(duration: float, drake_runs: dict) -> tuple[list[Row], dict
     d0 = np.array([sc.initial_error.get(z, 0.0) for z in zeta])
     z = parts["estimator"].zeta_of(X.T).T
     pred = linear_error(t, d0, kp, kv)
-    rows = _error_rows("ideal model, k_d = 0", zeta, pred, z - zd, IDEAL_TOL * abs(d0), "bilateral (ideal)")
+    rows = _error_rows("ideal model, k_d = 0", zeta, pred, z - zd, IDEAL_BUDGET, d0, "bilateral (ideal)")
     nq = parts["plant"].num_positions()
     drift = max(np.abs(parts["ideal"].G_phi(x[:nq])[1]).max() for x in X)
     rows.append(
@@ -96,7 +105,7 @@ def ideal_model_rows(duration: float, drake_runs: dict) -> tuple[list[Row], dict
             "ideal model: largest separation of a rolling contact (drift)",
             0.0,
             drift,
-            tolerance=1e-6,
+            budget=DRIFT_BUDGET,
             unit="m",
             contact_model="bilateral (ideal)",
         )
@@ -133,7 +142,7 @@ def ideal_model_rows(duration: float, drake_runs: dict) -> tuple[list[Row], dict
         tt = r.log["t"]
         e = r.log["zeta"] - r.log["zeta_d"]
         pr = linear_error(tt, d0, kp, kv)
-        tol = DRAKE_TOL * abs(d0) if model == "point" else None  # decided before looking at the run
-        rows += _error_rows("Drake, internal-force command", zeta, pr, e, tol, model)
+        budget = DRAKE_BUDGET if model == "point" else None  # decided before looking at the run
+        rows += _error_rows("Drake, internal-force command", zeta, pr, e, budget, d0, model)
         curves[f"drake {model}"] = (tt, e, pr)
     return rows, curves

@@ -2,7 +2,8 @@
 breaks the implementation on purpose (a sign in eq. 6's B, a wrong radius in
 D_O, B's columns transposed, a term of eq. 11 missing, a wrong friction-cone
 edge); the fast rows (`fast_rows`: eq. 6 and eq. 11 over a short Fig. 6 run,
-the Fig. 3(a) Condition 3 force and threshold rows) are recomputed from the
+the Fig. 3(a) Condition 3 force row and its two threshold rows, left.y's and
+right.y's) are recomputed from the
 same stored runs (`fast_runs`) with the mutation in place, and the rows that
 pass unmutated but fail mutated are the ones that caught it
 (`mutation_table`; scripts/mutation_table.py writes docs/data/mutations.json,
@@ -32,7 +33,18 @@ def fast_runs() -> dict:
     window = (t >= c3.C3_START) & (t <= c3.C3_START + c3.C3_T + 0.05)
     r1, _, _ = c3._c3_run("fig3a", "point", 1.0, C3_DURATION)
     bracket = c3.drake_threshold("fig3a", "point", C3_DURATION, {0.3: r.failure is None, 1.0: r1.failure is None})
-    return {"fig6": fig6, "fig3a": r, "acc": acc, "fmin": float(np.min(r.log["f_normal"][window])), "bracket": bracket}
+    # the other disc's move (right.y down), whose threshold the other edge of a finger's cone sets
+    coord = c3.C3_OTHER["fig3a"]
+    start = {p: c3._c3_run("fig3a", "point", p, C3_DURATION, coord)[0].failure is None for p in c3.C3_OTHER_START}
+    other = c3.drake_threshold("fig3a", "point", C3_DURATION, start, coord)
+    return {
+        "fig6": fig6,
+        "fig3a": r,
+        "acc": acc,
+        "fmin": float(np.min(r.log["f_normal"][window])),
+        "bracket": bracket,
+        "other": other,
+    }
 
 
 def fast_rows(runs: dict) -> list:
@@ -52,6 +64,9 @@ def fast_rows(runs: dict) -> list:
     rows.append(c3.force_row("fig3a", need, runs["fmin"], "point"))
     lp = c3.lp_threshold(r.ts.grasp, r.ts.zeta, r.sc.gravity)
     rows.append(c3.threshold_row("fig3a", "point", lp, *runs["bracket"]))
+    coord = c3.C3_OTHER["fig3a"]
+    lp_other = c3.lp_threshold(r.ts.grasp, r.ts.zeta, r.sc.gravity, coord=coord)
+    rows.append(c3.threshold_row("fig3a", "point", lp_other, *runs["other"], coord=coord))
     return rows
 
 

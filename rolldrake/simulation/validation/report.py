@@ -8,7 +8,7 @@ from dataclasses import asdict
 
 import numpy as np
 
-from rolldrake.simulation.validation.rows import Row
+from rolldrake.simulation.validation.rows import Row, budget_text
 
 
 def _fmt(x) -> str:
@@ -38,14 +38,14 @@ def verdict_text(w: Row) -> str:
 def validation_markdown(rows: list[Row]) -> str:
     """validation.md: the table of rows and the notes."""
     lines = [
-        "| topic | name | contact | predicted | measured | largest error | tolerance | unit | passed |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| topic | name | contact | predicted | measured | largest error | tolerance | budget | unit | passed |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for w in rows:
         verdict = verdict_text(w)
         lines.append(
             f"| {w.topic} | {w.name} | {w.contact_model} | {_fmt(w.predicted)} | {_fmt(w.measured)} | "
-            f"{_fmt(w.error)} | {_fmt(w.tolerance)} | {w.unit} | {verdict} |"
+            f"{_fmt(w.error)} | {_fmt(w.tolerance)} | {budget_text(w.budget)} | {w.unit} | {verdict} |"
         )
     # the motion and contact_kinematics notes are one per contact model, the others name their row
     notes = [

@@ -8,13 +8,45 @@ A row's kind is fixed before its run: "verdict" (a prediction with a
 tolerance: it passes or fails, and a failing one makes `rolldrake validate`
 exit 1) or "measured" (a quantity the theory does not model, reported next to
 the rigid model's value; no tolerance, never counted). Nothing is attached to
-a row because it failed."""
+a row because it failed.
+
+A verdict's tolerance is the sum of its error budget (`budget`: (term, value)
+pairs in the row's unit, each a named number fixed before the run: time step,
+sampling, compliance, fitting window, solver tolerance; `budget_of`). Every
+builder takes `budget=` in place of `tolerance=`; a row built with
+`tolerance=` alone has an empty budget (accepted, shown as "-")."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
+
+#: an error budget: (term, value) pairs, the value in the row's unit; the tolerance is their sum
+Budget = tuple[tuple[str, float], ...]
+
+
+def budget_of(terms) -> Budget:
+    """A budget from a dict or pairs of (term, value), the values as floats."""
+    items = terms.items() if isinstance(terms, dict) else terms
+    return tuple((str(k), float(v)) for k, v in items)
+
+
+def _tolerance(tolerance, budget) -> tuple[float, Budget]:
+    """(tolerance, budget): the budget's sum when one is given (then `tolerance` must be None)."""
+    if budget:
+        if tolerance is not None:
+            raise ValueError("give a row a budget or a tolerance, not both")
+        b = budget_of(budget)
+        return float(sum(v for _, v in b)), b
+    if tolerance is None:
+        raise ValueError("a verdict row needs a budget or a tolerance")
+    return tolerance, ()
+
+
+def budget_text(budget) -> str:
+    """'term value + term value' (the report's budget column), '-' for none."""
+    return " + ".join(f"{k} {v:.3g}" for k, v in budget) if budget else "-"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -34,6 +66,7 @@ class Row:
     contact_model: str = ""
     note: str = ""
     kind: str = "verdict"  # or "measured" (docs/decisions/validation-tolerances.md)
+    budget: Budget = ()  # (term, value) pairs whose sum is `tolerance`; () for a row not yet budgeted
 
     @property
     def failed(self) -> bool:
@@ -41,8 +74,9 @@ class Row:
         return self.kind == "verdict" and not self.passed
 
 
-def series_row(topic, name, predicted, measured, *, tolerance, unit, contact_model, note="") -> Row:
-    """Two signals of a run: passed when their largest difference is within `tolerance`."""
+def series_row(topic, name, predicted, measured, *, tolerance=None, budget=(), unit, contact_model, note="") -> Row:
+    """Two signals of a run: passed when their largest difference is within `tolerance` (or the budget's sum)."""
+    tolerance, budget = _tolerance(tolerance, budget)
     predicted, measured = np.asarray(predicted, float), np.asarray(measured, float)
     k = int(np.argmax(np.abs(measured)))
     err = float(np.max(np.abs(predicted - measured)))
@@ -57,6 +91,7 @@ def series_row(topic, name, predicted, measured, *, tolerance, unit, contact_mod
         unit=unit,
         contact_model=contact_model,
         note=note,
+        budget=budget,
     )
 
 
@@ -80,8 +115,9 @@ def bounded_row(topic, name, predicted, measured, *, tolerance, unit, contact_mo
     )
 
 
-def value_row(topic, name, predicted, measured, *, tolerance, unit, contact_model, note="") -> Row:
-    """One predicted value against one measured: passed when they differ by at most `tolerance`."""
+def value_row(topic, name, predicted, measured, *, tolerance=None, budget=(), unit, contact_model, note="") -> Row:
+    """One predicted value against one measured: passed when they differ by at most `tolerance` (or the budget's)."""
+    tolerance, budget = _tolerance(tolerance, budget)
     err = abs(measured - predicted)
     return Row(
         topic=topic,
@@ -94,6 +130,7 @@ def value_row(topic, name, predicted, measured, *, tolerance, unit, contact_mode
         unit=unit,
         contact_model=contact_model,
         note=note,
+        budget=budget,
     )
 
 

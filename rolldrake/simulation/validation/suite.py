@@ -77,7 +77,10 @@ def run_suite(settings: Settings | None = None, topics=TOPICS, progress=None) ->
         r1, curves["condition_1"] = condition_1_rows(st.locked, st.condition_models)
         rows += r1
     if "condition_3" in topics:
-        say(f"Table I (a) and (c), left.y dropped at 0.3, 1 and 1.5 g, the threshold bisected ({st.condition_3:g} s)")
+        say(
+            "Table I (a) and (c), left.y dropped at 0.3, 1 and 1.5 g, the thresholds bisected (and (a)'s of right.y) "
+            f"({st.condition_3:g} s)"
+        )
         r3, curves["condition_3"] = condition_3_rows(st.condition_3, st.condition_models)
         rows += r3
     if "ideal_model" in topics:
