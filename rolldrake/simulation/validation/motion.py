@@ -23,9 +23,10 @@ MOTION_BUDGET = {
         "object-contact depth rate": 2.5e-3,
         # tangential: SAP's regularized friction (sap_near_rigid_threshold 0.1) lets a rolling contact creep
         "slip": 0.3e-3,
-        # tangential: a compliant contact rolls on r - d, not r: d <= 0.5 mm (discs, point) x |phi-dot| <= 1 rad/s
-        # (the 0.04 rad initial error of left.phi closed at K_P = 1000)
-        "rolling radius": 0.5e-3,
+        # tangential: a compliant contact rolls on r - d, not r: d x |phi-dot| <= 1 rad/s (the 0.04 rad initial
+        # error of left.phi closed at K_P = 1000); d <= 2.5 mm on a pad, 0.5 mm between the discs (reference: 2.4, 0.4)
+        "pad rolling radius": 2.5e-3,
+        "object-contact rolling radius": 0.5e-3,
         # both: SAP meets the constraint at the end of the 1 ms step on the geometry of its start:
         # speed <= 0.1 m/s x turn rate <= 1 rad/s x 1 ms
         "time step": 0.1e-3,
@@ -35,7 +36,8 @@ MOTION_BUDGET = {
         "pad depth rate": 12e-3,
         "object-contact depth rate": 35e-3,
         "slip": 0.3e-3,
-        "rolling radius": 4e-3,  # d <= 4 mm (discs, hydroelastic, 3.6 in the reference run) x 1 rad/s
+        "pad rolling radius": 2.5e-3,  # d <= 2.5 mm (reference 2.4) x 1 rad/s
+        "object-contact rolling radius": 4e-3,  # d <= 4 mm (reference 3.6) x 1 rad/s
         "time step": 0.1e-3,
     },
 }
@@ -90,6 +92,7 @@ def motion_budgets(g, zeta, grasp, model: str) -> tuple[dict, dict]:
     E = np.eye(len(names))[[names.index(z) for z in zeta]]
     Cnt = _coupling(g, E) if grasp.r else np.zeros((len(names), 0))
     normal = {k.replace("object-contact ", ""): v for k, v in b.items() if not k.startswith("pad")}
+    pads = {k.replace("pad ", ""): v for k, v in b.items() if not k.startswith("object")}
     free = {}
     for c, nme in enumerate(names):
         if nme in zeta:
@@ -101,8 +104,7 @@ def motion_budgets(g, zeta, grasp, model: str) -> tuple[dict, dict]:
                 for term, v in _terms(normal, side, "object contact").items():
                     terms[term] = terms.get(term, 0.0) + scale * Cnt[c, col] * v
         free[nme] = {k: v for k, v in terms.items() if v > 1e-9}  # no term the geometry does not couple
-    pad = {"pad depth rate": b["pad depth rate"], **_terms(normal, TANGENTIAL, "pad")}
-    pad["pad time step"] = b["time step"]
+    pad = {"pad depth rate": b["pad depth rate"], **_terms(pads, TANGENTIAL, "pad")}
     fingers = {}
     for j, fc in enumerate(grasp.finger_contacts):
         terms = dict(pad)
