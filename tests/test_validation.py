@@ -130,7 +130,7 @@ def test_every_tolerance_is_its_budget(quick):
     from rolldrake.simulation.validation.forces import FORCE_BUDGET
 
     forces = [r for r in rows if r["topic"] == "contact_force"]
-    assert forces and all(r["budget"] == [list(t) for t in FORCE_BUDGET["point"].items()] for r in forces)
+    assert forces and all(r["budget"] == [list(t) for t in FORCE_BUDGET[r["contact_model"]].items()] for r in forces)
 
 
 def test_a_row_takes_a_budget_or_a_tolerance():
@@ -204,7 +204,7 @@ def test_drake_bisection_locates_a_step(monkeypatch):
 
     calls = []
 
-    def fake(name, model, peak_g, duration):
+    def fake(name, model, peak_g, duration, coord="left.y"):
         calls.append(peak_g)
         return SimpleNamespace(failure=None if peak_g <= 0.7123 else "slip"), 0.0, None
 

@@ -4,12 +4,12 @@ simulation"). Every comparison is a `Row`; the topics are contact_kinematics,
 motion, contact_force, condition_1, condition_3 and ideal_model.
 
 Modules, bottom to top (each imports only those above it in this list):
-- `rows`: the `Row` model (kind "verdict" or "measured") and its builders (`series_row`, `bounded_row`,
-  `value_row`, `outcome_row`, `measured_row`);
+- `rows`: the `Row` model (kind "verdict" or "measured"; a verdict's tolerance the sum of its error `budget`)
+  and its builders (`series_row`, `bounded_row`, `value_row`, `outcome_row`, `measured_row`, `budget_of`);
 - `runs`: the Drake runs the topics use (`validation_scenario`, `make_validation_diagram`,
   `recorder_ports`, `run`, `locked_run`, `ellipse_run`);
 - `kinematics`: contact_kinematics, Montana's eqs. 31-34 against Drake's contact points (Fig. 6, the ellipse);
-- `motion`: eq. 6; `forces`: contact_force, eq. 11;
+- `motion`: eq. 6 (`MOTION_BUDGET`); `forces`: contact_force, eq. 11 (`FORCE_BUDGET`);
 - `conditions`: condition_1 (Table I (b) against (c), fingers locked) and condition_3 ((a) against (c), drops,
   the threshold peak: the LP's against Drake's bisection);
 - `ideal`: ideal_model, k_d = 0 on bilateral rolling constraints and in Drake's contact;
