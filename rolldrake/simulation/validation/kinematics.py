@@ -184,8 +184,8 @@ def _scale(support: str) -> float:
     return 1.0 if support == "ground" else ELLIPSE_DISC
 
 
-def _budget(m: EllipseMotion, shape: mt.Curve, pred, half, which: int) -> tuple[float, str]:
-    """The tolerance of coordinate `which` (0: u_B [rad], 1: the arc on the
+def _budget(m: EllipseMotion, shape: mt.Curve, pred, half, which: int) -> tuple[dict, str]:
+    """The error budget (terms, summed into the tolerance) of coordinate `which` (0: u_B [rad], 1: the arc on the
     support [m]) as the sum of its error terms, each from the run's relative
     motion and Montana's prediction (never from the measured coordinate):
 
@@ -221,13 +221,8 @@ def _budget(m: EllipseMotion, shape: mt.Curve, pred, half, which: int) -> tuple[
     ]
     penetration = scale * float(np.trapezoid(diff, m.t))
     query = POINT_QUERY / (ELLIPSE[1] if which == 0 else 1.0) if m.contact_model == "point" else 0.0
-    tol = step + sampling + penetration + query
-    unit = "rad" if which == 0 else "m"
-    note = (
-        f"budget {tol:.3g} {unit} = time step {step:.2g} + sampling {sampling:.2g}"
-        f" + penetration {penetration:.2g} (depth <= {1e3 * d_max:.2g} mm) + contact query {query:.2g}"
-    )
-    return tol, note
+    terms = {"time step": step, "sampling": sampling, "penetration": penetration, "contact query": query}
+    return terms, f"penetration from the largest geometric depth, {1e3 * d_max:.2g} mm"
 
 
 def montana_prediction(m: EllipseMotion, shape: mt.Curve | None = None, every: int = 1):
@@ -258,10 +253,10 @@ def motion_rows(m: EllipseMotion, shape: mt.Curve | None = None) -> tuple[list[R
         scale = 1.0 if which == 0 else _scale(m.support)
         meas = scale * ((m.u_B, m.u_F)[which] - (m.u_B, m.u_F)[which][0])
         p = scale * (pred[which] - pred[which][0])
-        tol, note = _budget(m, shape, pred, half, which)
+        budget, note = _budget(m, shape, pred, half, which)
         rows.append(
             series_row(
-                "contact_kinematics", f"{on}: {name}", p, meas, tolerance=tol, unit=unit, contact_model=model, note=note
+                "contact_kinematics", f"{on}: {name}", p, meas, budget=budget, unit=unit, contact_model=model, note=note
             )
         )
         if which == 1:
