@@ -97,7 +97,7 @@ class Run:
     def replay_html(self) -> str:
         """The Meshcat replay as one self-contained HTML page (Meshcat's StaticHtml)."""
         if self.meshcat is None:
-            raise ValueError("this run recorded no replay (run it with replay=True)")
+            raise RuntimeError("this run recorded no replay (run it with replay=True)")
         return self.meshcat.StaticHtml()
 
 

@@ -54,7 +54,7 @@ def test_scenario_object_is_not_changed(tmp_path):
     run = rolldrake.track(sc, duration=0.05, contact="hydroelastic" if before == "point" else "point", replay=False)
     assert sc.plant.contact_model == before
     assert run.summary["contact_model"] != before
-    with pytest.raises(ValueError, match="no replay"):
+    with pytest.raises(RuntimeError, match="no replay"):
         run.replay_html()
 
 
