@@ -107,6 +107,7 @@ nav:
       - decisions/validation-tolerances.md
       - decisions/lift-parameters.md
       - decisions/lift-rule-reading.md
+      - decisions/lift-push.md
       - decisions/stopping-runs.md
       - decisions/batched-analysis.md
       - decisions/dask-cells.md

@@ -13,7 +13,13 @@ from conftest import GRASPS, ROOT
 from rolldrake.analysis import load_grasp
 from rolldrake.analysis.constraints import constraint_matrices
 from rolldrake.analysis.grasp import GraspError, grasp_from_dict
-from rolldrake.analysis.lift import eq6_object_velocities, fig3a_kind, horizontal_push, symmetric_fig3a
+from rolldrake.analysis.lift import (
+    eq6_object_velocities,
+    fig3a_kind,
+    horizontal_push,
+    lift_slope_sum,
+    symmetric_fig3a,
+)
 
 
 @pytest.mark.parametrize("alpha", [190.0, 200.0, 225.0, 250.0, 265.0, 170.0, 150.0, 120.0, 95.0])
@@ -58,6 +64,61 @@ def test_eq6_satisfies_the_rolling_constraints_for_an_unequal_grasp():
     pB = eq6_object_velocities(g, pdot).ravel()
     np.testing.assert_allclose(cm.D_LB @ pB, pdot, atol=1e-12)
     np.testing.assert_allclose(cm.D_O @ pB, 0.0, atol=1e-12)
+
+
+def _unequal(alpha1, alpha2, R1=0.1, R2=0.05):
+    """Unequal discs, centres level (c1 = 0, c2 = (R1 + R2, 0)), touching at Q = (R1, 0)."""
+    return grasp_from_dict(
+        {
+            "dimension": 2,
+            "friction": 0.5,
+            "objects": [
+                {"name": "a", "radius": R1, "mass": 1.0, "position": [0.0, 0.0]},
+                {"name": "b", "radius": R2, "mass": 0.25, "position": [R1 + R2, 0.0]},
+            ],
+            "finger_contacts": [
+                {"finger": "f1", "object": "a", "angle_deg": alpha1},
+                {"finger": "f2", "object": "b", "angle_deg": alpha2},
+            ],
+            "object_contacts": [["a", "b"]],
+        }
+    )
+
+
+def test_the_rule_is_only_sufficient_unequal_discs_counterexample():
+    """Hand-derived (analysis.lift docstring): R1 = 0.1, R2 = 0.05, centres
+    level, Q = (0.1, 0). f1 at 225 deg: P1 = (-0.0707, -0.0707), Q seen at
+    h1/e1 = tan 22.5 deg = sqrt 2 - 1 above; f2 at 30 deg, *above* the line:
+    P2 = (0.15 + 0.05 cos 30, 0.025), h2/e2 = -tan 15 deg = sqrt 3 - 2. The sum
+    sqrt 2 + sqrt 3 - 3 = 0.146 > 0, so the push lifts both although the rule
+    does not apply. By hand, with A = Q - P1, B = Q - P2, V = 2 v:
+    det = A_y B_x - A_x B_y, y-dot_1 = -R1 cos(225) V B_x / det,
+    y-dot_2 = -R2 cos(30) V A_x / det (5.67 v and 6.35 v)."""
+    v = 0.2
+    push = horizontal_push(_unequal(225.0, 30.0), speed=v)
+    assert not push.rule_lifts and push.eq6_lifts
+    r2 = np.sqrt(2) / 2
+    A = np.array([0.1 + 0.1 * r2, 0.1 * r2])
+    B = np.array([0.1 - 0.15 - 0.05 * np.cos(np.radians(30)), -0.025])
+    det = A[1] * B[0] - A[0] * B[1]
+    vy = [-0.1 * (-r2) * 2 * v * B[0] / det, -0.05 * np.cos(np.radians(30)) * 2 * v * A[0] / det]
+    np.testing.assert_allclose(push.pdot_B[:, 1], vy, rtol=1e-9)  # the constraint solve vs the closed form
+    np.testing.assert_allclose(np.array(vy) / v, [5.665, 6.350], atol=5e-3)  # the docstring's rounded numbers
+    assert lift_slope_sum(_unequal(225.0, 30.0)) == pytest.approx(np.sqrt(2) + np.sqrt(3) - 3, rel=1e-9)
+    # the same discs with f2 a little higher (45 deg: -tan 22.5): the sum is 0 and then negative
+    assert lift_slope_sum(_unequal(225.0, 45.0)) == pytest.approx(0.0, abs=1e-12)
+    assert not horizontal_push(_unequal(225.0, 50.0)).eq6_lifts
+
+
+@pytest.mark.parametrize("a1,a2", [(200.0, -20.0), (240.0, 10.0), (190.0, 40.0), (150.0, -60.0), (170.0, 5.0)])
+def test_eq6_lift_is_the_sign_of_the_slope_sum_and_rule_implies_it(a1, a2):
+    """Unequal discs, any angles: eq. 6 lifts both (or lowers both) exactly as
+    lift_slope_sum says; rule => lift (sufficiency); equal heights => rule exact."""
+    g = _unequal(a1, a2)
+    push = horizontal_push(g)
+    assert np.sign(push.pdot_B[0, 1]) == np.sign(push.pdot_B[1, 1]) == np.sign(lift_slope_sum(g))
+    if push.rule_lifts:
+        assert push.eq6_lifts
 
 
 def test_fig3a_kind_recognised():
@@ -332,3 +393,129 @@ def test_an_interrupted_sweep_counts_and_draws_the_cells_it_did_not_run(tmp_path
     assert (a["cells"], a["cells_run"], a["infeasible_starts"], a["cells_not_run"]) == (2, 1, 0, 1)
     plot_sweep(rows, tmp_path / "sweep.png")
     assert (tmp_path / "sweep.png").stat().st_size > 1000
+
+
+# --- Section X as stated: the prescribed horizontal push -------------------------------------------
+
+
+@pytest.mark.parametrize("ratio", [1.0, 0.6])
+@pytest.mark.parametrize("h", [-0.4, -0.1, 0.05, 0.3])
+def test_push_grasp_places_the_contacts_and_equal_heights_make_the_rule_exact(h, ratio):
+    """push_grasp puts both finger contacts h R1 above the objects' contact
+    point; with the two at the same height eq. 6 lifts exactly when the rule
+    says so, for unequal discs too (analysis.lift docstring)."""
+    from rolldrake.analysis.lift import finger_contact_points, object_contact_point
+    from rolldrake.simulation.runs.lift_push import push_grasp
+
+    g, _ = push_grasp(h, h, 0.05, 0.2, ratio, 0.5)
+    heights = finger_contact_points(g)[:, 1] - object_contact_point(g)[1]
+    np.testing.assert_allclose(heights, h * 0.05, atol=1e-12)  # construction, rounding only
+    assert min(o.position[1] - o.radius for o in g.objects) == pytest.approx(0.0, abs=1e-12)  # on the table
+    push = horizontal_push(g)
+    assert push.rule_lifts == (h < 0) == push.eq6_lifts
+
+
+def test_prescribed_push_below_the_line_rises_rolling_as_eq6_says():
+    """Unequal discs (R2 = 0.7 R1), both contacts 0.3 R1 below the line,
+    friction 1: the pads track the ramp, the discs leave the table, rise as
+    eq. 6 says (within 10 %: the discs move a little apart on their
+    compliant contact and the grasp changes over the push) and roll."""
+    from rolldrake.simulation.runs.lift_push import push_cell
+
+    r = push_cell({"h1": -0.3, "h2": -0.3, "friction": 1.0, "ratio": 0.7})
+    assert r["failure"] == "" and r["rule"] and r["eq6_lifts"]
+    assert r["rose"] and r["eq6_direction_met"] and r["off_table_end"]
+    np.testing.assert_allclose(r["rise_over_eq6"], 1.0, atol=0.1)
+    assert r["rolled"] is True and r["slip_p90_rise"] < 1e-3
+    assert r["rotation"][0] > 0 > r["rotation"][1]  # the gears of Fig. 8
+    assert r["tracking_error_mm"] < 0.5  # a prescribed motion: under 5 % of the 5 mm push
+
+
+def test_prescribed_push_above_the_line_presses_the_discs_into_the_table():
+    from rolldrake.simulation.runs.lift_push import push_cell
+
+    r = push_cell({"h1": 0.15, "h2": 0.15, "friction": 0.5, "ratio": 1.0})
+    assert not r["rule"] and not r["eq6_lifts"] and not r["rose"]
+    assert max(abs(x) for x in r["rise"]) < 0.01 and not r["off_table_end"]
+
+
+def test_rolled_or_slid_by_hand():
+    """Samples 1-4 rise (y-dot 1 cm/s > 5 mm/s); slip above 1 mm/s at one of the four
+    (25 % > 10 %): slid; with that sample below the threshold: rolled; nothing rising: None."""
+    from rolldrake.simulation.runs.lift_push import rolled_or_slid
+
+    t = np.arange(6) * 0.01
+    v = np.zeros((6, 2, 3))
+    v[1:5, 0, 1] = 0.01
+    slip = np.full((6, 2), np.nan)
+    slip[:, 0] = [0.5, 1e-4, 2e-3, 1e-4, 1e-4, 0.5]  # the large ones outside the rise do not count
+    a = rolled_or_slid(t, v, slip)
+    assert (a["rise_samples"], a["slid_share"], a["rolled"]) == (4, 0.25, False)
+    slip[2, 0] = 5e-4
+    assert rolled_or_slid(t, v, slip)["rolled"] is True
+    assert rolled_or_slid(t, np.zeros((6, 2, 3)), slip)["rolled"] is None
+
+
+def test_push_verdict_counts_by_hand():
+    from rolldrake.grids.lift_push import verdict
+
+    base = {"h1": -0.3, "h2": -0.3, "friction": 0.5, "ratio": 1.0, "failure": ""}
+    rows = [
+        base | {"rule": True, "eq6_lifts": True, "rose": True, "eq6_direction_met": True, "rolled": True},
+        base | {"rule": True, "eq6_lifts": True, "rose": True, "eq6_direction_met": True, "rolled": False},
+        base | {"rule": True, "eq6_lifts": True, "rose": False, "eq6_direction_met": False, "rolled": None},
+        base | {"h2": 0.05, "rule": False, "eq6_lifts": True, "rose": True, "eq6_direction_met": True},
+        base | {"h1": 0.3, "h2": 0.3, "rule": False, "eq6_lifts": False, "rose": False, "eq6_direction_met": False},
+        {"h1": 0.3, "h2": 0.3, "rule": False, "failure": "infeasible start: finger f2: ..."},
+    ]
+    v = verdict(rows)
+    assert (v["cells"], v["cells_run"], v["infeasible_starts"]) == (6, 5, 1)
+    i, o = v["inside_claim"], v["outside_claim"]
+    assert (i["cells"], i["rose"], i["eq6_direction_met"], i["rolled"], i["slid"]) == (3, 2, 2, 1, 1)
+    assert (o["cells"], o["rose"], o["eq6_says_lift"], o["eq6_says_lift_and_rose"]) == (2, 1, 1, 1)
+    assert i["not_risen"] == [{"h1": -0.3, "h2": -0.3, "friction": 0.5, "ratio": 1.0}]
+
+
+def test_torque_sweep_prediction_is_the_rule_and_the_statics_by_hand():
+    """225 deg: the upward part of 5 N is 5 sin 45 = 3.54 N > 1.962 N (0.2 kg); of 2.5 N, 1.77 N < 1.962 N;
+    above the line (160 deg) the rule says no whatever the force."""
+    from rolldrake.grids.lift_sweep import predicted, vertical_push
+
+    assert vertical_push(225.0, 5.0) == pytest.approx(5 * np.sqrt(0.5), rel=1e-12)
+    w = 0.2 * 9.81
+    assert predicted({"condition": True, "vertical_push": vertical_push(225.0, 5.0), "weight": w})
+    assert not predicted({"condition": True, "vertical_push": vertical_push(225.0, 2.5), "weight": w})
+    assert not predicted({"condition": False, "vertical_push": vertical_push(160.0, 10.0), "weight": w})
+
+
+def test_lift_sweep_tables_do_not_drift(tmp_path):
+    """docs/generated/lift_push.md and lift_torque.md are scripts/lift_sweeps.py's rendering of the committed
+    docs/data/lift_push.json and lift_torque.json."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("lift_sweeps", ROOT / "scripts" / "lift_sweeps.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    written = mod.render(tmp_path)
+    assert {p.name for p in written} == {"lift_push.md", "lift_torque.md"}
+    for p in written:
+        assert p.read_text() == (ROOT / "docs" / "generated" / p.name).read_text(), (
+            f"docs/generated/{p.name} is stale: run `python scripts/lift_sweeps.py` and commit it"
+        )
+
+
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["--heights", "-0.3"], "--heights and --ratios go with --push"),
+        (["--push", "--sweep"], "--push and --sweep are two grids"),
+        (["--push", "--heights", "0.1,0"], "--heights: 0 is on the objects' contact line"),
+        (["--push", "--heights", "x"], "--heights: expected comma-separated numbers"),
+        (["--push", "--ratios", "-1"], "--ratios: expected positive finite numbers"),
+        (["--push", "--angles", "200"], "--angles and --forces go with --sweep"),
+    ],
+)
+def test_bad_push_arguments_one_line(args, message, tmp_path, capfd):
+    status, lines = run(capfd, "lift", "--out", str(tmp_path), *args)
+    assert status == 2
+    assert len(lines) == 1 and message in lines[0], lines

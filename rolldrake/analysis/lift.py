@@ -6,9 +6,29 @@ objects touching once (r = 1) and two finger contacts, one on each object,
 and satisfies Condition 1 (L is square and invertible, so every finger
 motion gives one object motion). The *horizontal inward push* moves each
 finger contact point horizontally towards the other object at speed v; eq. 6
-gives the objects' velocities. The paper's rule (stated without proof):
-both objects rise when every finger contact is lower than the horizontal
-line through the objects' contact point.
+gives the objects' velocities. The paper's rule (stated without proof, as a
+*sufficient* condition): both objects rise when every finger contact is
+lower than the horizontal line through the objects' contact point.
+
+When the rule is exact and when only sufficient (derived by hand from the
+rolling constraints, eqs. 1-2; docs/explanation/lift.md). Let Q be the
+objects' contact, P_i the finger contacts (on the outer sides: the left
+one left of Q, the right one right of it), h_i = Q_y - P_iy the height of Q
+above P_i and e_i = |Q_x - P_ix|. For inward pushes of any speeds v1, v2 > 0,
+rolling gives phi-dot_1 (Q - P1) - phi-dot_2 (Q - P2) = (0, v1 + v2) and
+y-dot_i = -phi-dot_i R_i d_ix (d_i the unit vector from centre i to P_i):
+the two objects always move vertically the same way, and they rise exactly
+when
+
+    h1 / e1 + h2 / e2 > 0                          (`lift_slope_sum`)
+
+(the tangents of the angles at which each finger contact sees Q, summed).
+So the rule (h1 > 0 and h2 > 0) is **sufficient** for any radii; it is
+**exact** when the two contacts are at the same height (h1 = h2: the sum has
+the sign of h), which is the case for the mirror-symmetric grasp of equal
+discs the lift run uses; with contacts at different heights a finger above
+the line can still be outweighed (tests/test_lift.py: unequal discs, one
+contact above the line, eq. 6 lifts).
 
 For the symmetric grasp (equal radii R, centres level, contacts at angle
 alpha on the left disc and 180 deg - alpha on the right), eq. 6 gives by
@@ -102,6 +122,15 @@ def inward_directions(grasp: Grasp) -> np.ndarray:
         own, other = grasp.objects[fc.object], grasp.objects[1 - fc.object]
         out.append([np.sign(other.position[0] - own.position[0]) or 1.0, 0.0])
     return np.array(out)
+
+
+def lift_slope_sum(grasp: Grasp) -> float:
+    """h1 / e1 + h2 / e2 (module docstring): positive exactly when eq. 6's
+    horizontal inward push lifts both objects of a grasp of the Fig. 3(a)
+    kind whose finger contacts lie on the outer sides."""
+    Q = object_contact_point(grasp)
+    P = finger_contact_points(grasp)
+    return float(sum((Q[1] - p[1]) / abs(Q[0] - p[0]) for p in P))
 
 
 def eq6_object_velocities(grasp: Grasp, pdot_LF: np.ndarray, mot: Motion | None = None) -> np.ndarray:

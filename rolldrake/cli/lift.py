@@ -1,5 +1,7 @@
 """`rolldrake lift`: Section X, two cylinders lifted from a table by
-constant finger torques; `--sweep` puts the paper's rule to the test."""
+constant finger torques; `--sweep` runs the constant-torque grid (Fig. 8,
+the rule and the statics of the push as prediction); `--push` tests the
+paper's rule as stated, on prescribed horizontal pushes of the finger links."""
 
 import json
 import math
@@ -23,17 +25,35 @@ def register(sub) -> None:
     p.add_argument("--meshcat", action="store_true", help="keep the Meshcat server open after the run")
     p.add_argument("--sweep", action="store_true", help="run the grid of contact angles x frictions x torque levels")
     p.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        help="with --sweep: a running Dask scheduler (tcp://HOST:PORT); default a local cluster",
+        "--push",
+        action="store_true",
+        help="run the grid of prescribed horizontal pushes (contact heights x frictions x radius ratios)",
     )
     p.add_argument(
-        "--workers", type=int, default=2, help="with --sweep: worker processes of the local cluster (default 2)"
+        "--heights",
+        help="with --push: comma-separated finger contact heights above the objects' contact line [R1] "
+        "(default 0.3..-0.5; each finger takes every one)",
+    )
+    p.add_argument("--ratios", help="with --push: comma-separated radius ratios R2/R1 (default 1,0.7,0.5)")
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="with --sweep or --push: a running Dask scheduler (tcp://HOST:PORT); default a local cluster",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=2,
+        help="with --sweep or --push: worker processes of the local cluster (default 2)",
     )
     p.add_argument(
         "--angles", help="with --sweep: comma-separated contact angles on the left disc [deg] (default 150..230)"
     )
-    p.add_argument("--frictions", help="with --sweep: comma-separated friction coefficients (default 0.2,0.4,0.8,1.2)")
+    p.add_argument(
+        "--frictions",
+        help="with --sweep or --push: comma-separated friction coefficients "
+        "(default 0.2,0.4,0.8,1.2; with --push 0.2,0.5,1)",
+    )
     p.add_argument(
         "--forces",
         help="with --sweep: comma-separated push forces [N] the torques exert at the start (default 2.5,5,10)",
@@ -76,13 +96,22 @@ def cmd_lift(args) -> int:
     from rolldrake.simulation.runs.output import clear_outputs
     from rolldrake.simulation.scenario import ScenarioError, check_flag
 
-    with writing(args.out or ("out/lift_sweep" if args.sweep else "out/lift")):  # Ctrl-C: cli.errors.answer
+    default_out = "out/lift_push" if args.push else "out/lift_sweep" if args.sweep else "out/lift"
+    with writing(args.out or default_out):  # Ctrl-C: cli.errors.answer
+        if args.push and args.sweep:
+            raise ScenarioError("--push and --sweep are two grids: give one")
+        if not args.push and (args.heights or args.ratios):
+            raise ScenarioError("--heights and --ratios go with --push")
+        if args.push and (args.angles or args.forces):
+            raise ScenarioError("--angles and --forces go with --sweep")
+        if args.push:
+            return _push(args)
         if not args.sweep:  # an earlier run's outputs go first, also when the inputs are then refused
             clear_outputs(Path(args.out or "out/lift"), OUTPUT_FILES)
         if args.workers < 1:
             raise ScenarioError(f"--workers: must be at least 1, got {args.workers}")
         if not args.sweep and (args.scheduler or args.angles or args.frictions or args.forces):
-            raise ScenarioError("--scheduler, --angles, --frictions and --forces go with --sweep")
+            raise ScenarioError("--scheduler, --angles, --frictions and --forces go with --sweep (or --push)")
         if args.duration is not None:  # the lift's and the sweep cells' duration, in the table's range
             check_flag("--duration", "duration", args.duration)
         return _sweep(args) if args.sweep else _lift(args)
@@ -189,4 +218,44 @@ def _sweep(args) -> int:
         f"rule said no lift: {a['rule_no_lift_not_lifted']} not lifted, {a['rule_no_lift_but_lifted']} lifted; wrote "
         f"{out}/sweep.csv, sweep.png, summary.json"
     )
+    return 0
+
+
+def _push(args) -> int:
+    from rolldrake.grids import lift_push as lp
+    from rolldrake.simulation.runs.lift import lift_start, load_lift_scenario
+    from rolldrake.simulation.scenario import ScenarioError
+
+    if args.workers < 1:
+        raise ScenarioError(f"--workers: must be at least 1, got {args.workers}")
+    if args.contact or args.duration is not None or args.meshcat:
+        raise ScenarioError(
+            "--contact, --duration and --meshcat do not go with --push (point contact, the push's time)"
+        )
+    out = Path(args.out or "out/lift_push")
+    lift_start(load_lift_scenario(args.scenario))  # bad scenarios fail here, once
+    heights = _numbers(args.heights, "--heights", lp.DEFAULT_HEIGHTS, positive=False)
+    if any(h == 0 for h in heights):  # exact: on the line the rule makes no claim either way and L is singular
+        raise ScenarioError("--heights: 0 is on the objects' contact line (the push cannot move rigid discs there)")
+    cells = lp.build_push_grid(
+        heights,
+        _numbers(args.frictions, "--frictions", lp.DEFAULT_FRICTIONS),
+        _numbers(args.ratios, "--ratios", lp.DEFAULT_RATIOS),
+        args.scenario,
+    )
+    rows = lp.run_push_cells(cells, args.scheduler, args.workers, progress=sys.stderr.isatty())
+    out.mkdir(parents=True, exist_ok=True)
+    v = lp.verdict(rows)
+    (out / "rows.json").write_text(json.dumps(rows, indent=1) + "\n")
+    (out / "summary.json").write_text(json.dumps(v, indent=2) + "\n")
+    lp.plot_push(rows, out / "push.png")
+    i, o = v["inside_claim"], v["outside_claim"]
+    print(
+        f"{v['cells']} pushes ({v['infeasible_starts']} infeasible starts): inside the rule's claim "
+        f"{i['cells']} cells, {i['rose']} rose, eq. 6's direction met in {i['eq6_direction_met']}, "
+        f"{i['rolled']} rolled, {i['slid']} slid; outside it {o['cells']} cells (no verdict), {o['rose']} rose; "
+        f"wrote {out}/rows.json, summary.json, push.png"
+    )
+    if any(r.get("failure") == "interrupted" for r in rows):
+        return EXIT_INTERRUPTED
     return 0

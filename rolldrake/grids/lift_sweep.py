@@ -15,8 +15,8 @@ import time
 #: Columns of sweep.csv, in order.
 COLUMNS = (
     "alpha_deg", "contact_height", "friction", "push_force", "contact_model", "condition", "eq6_vy",
-    "lifted", "rise_left", "rise_right", "off_table", "at_rest", "rolled_opposite", "lift_off_time",
-    "max_slip_speed", "links_touching", "failure", "wall_time",
+    "predicted", "lifted", "rise_left", "rise_right", "off_table", "at_rest", "rolled_opposite", "lift_off_time",
+    "max_slip_speed", "rolled", "slip_p90_rise", "slid_share", "links_touching", "failure", "wall_time",
 )  # fmt: skip
 
 #: The default grid: contact angles on the left disc [deg] (225 = the Fig. 3(a) file; below 180 the
@@ -59,6 +59,7 @@ def lift_cell(params: dict) -> dict:
     with `failure` = 'infeasible start: ...' and `lifted` empty."""
     from rolldrake.analysis.lift import horizontal_push, symmetric_fig3a
     from rolldrake.simulation.runs.lift import lift_grasp, load_lift_scenario, make_lift_diagram, simulate_lift
+    from rolldrake.simulation.runs.lift_push import rolled_or_slid
     from rolldrake.simulation.scenario import ScenarioError
 
     sc = load_lift_scenario(params.get("scenario"))
@@ -76,7 +77,10 @@ def lift_cell(params: dict) -> dict:
         "contact_model": sc.plant.contact_model,
         "condition": push.rule_lifts,
         "eq6_vy": float(push.pdot_B[0, 1] / push.speed),
+        "vertical_push": vertical_push(alpha, force),
+        "weight": o.mass * abs(sc.gravity[1]),
     }
+    row["predicted"] = predicted(row)
     wall0 = time.perf_counter()
     try:
         ls = make_lift_diagram(sc, alpha_deg=alpha, friction=mu, push_force=force)
@@ -86,7 +90,10 @@ def lift_cell(params: dict) -> dict:
             | {k: None for k in COLUMNS if k not in row}
             | {"failure": f"infeasible start: {str(e).split('deg: ', 1)[-1]}", "wall_time": 0.0}
         )
-    s = simulate_lift(ls, sc).summary
+    result = simulate_lift(ls, sc)
+    s, log = result.summary, result.log
+    grip = [k for k, nm in enumerate(log["contact_names"]) if not str(nm).startswith("table-")]
+    slide = rolled_or_slid(log["t"], log["v_B"], log["slip_speed"][:, grip]) if len(log["t"]) > 1 else {}
     touching = sorted({nm.split("-")[0].split(".")[1] for nm in s.get("final_contacts", {}) if nm.startswith("f1.")})
     return row | {
         "lifted": bool(s.get("equilibrium", False)),
@@ -97,11 +104,26 @@ def lift_cell(params: dict) -> dict:
         "rolled_opposite": s.get("rolled_opposite"),
         "lift_off_time": s.get("lift_off_time"),
         "max_slip_speed": s.get("max_slip_speed"),
+        "rolled": slide.get("rolled"),
+        "slip_p90_rise": slide.get("slip_p90_rise"),
+        "slid_share": slide.get("slid_share"),
         "links_touching": "+".join(touching),
         "torques": " ".join(f"{x:.3f}" for x in ls.tau[: len(ls.tau) // 2]),
         "failure": s.get("failure") or "",
         "wall_time": time.perf_counter() - wall0,
     }
+
+
+def vertical_push(alpha_deg: float, force: float) -> float:
+    """The upward part [N] of the push `force` along the inward contact normal -(cos alpha, sin alpha)."""
+    return -force * math.sin(math.radians(alpha_deg))
+
+
+def predicted(row: dict) -> bool:
+    """The sweep's prediction: the rule (contacts below the line) and the statics of the push at the
+    start, its vertical part exceeding the disc's weight (the disc-disc force is horizontal for level
+    discs and, by the mirror symmetry, carries no vertical friction)."""
+    return bool(row["condition"] and row["vertical_push"] > row["weight"])
 
 
 def contact_height(alpha_deg: float) -> float:
@@ -167,9 +189,31 @@ def agreement(rows: list[dict]) -> dict:
         """How many rows of `group` have each value of `key`."""
         return {str(v): sum(1 for r in group if r[key] == v) for v in sorted({r[key] for r in group})}
 
+    pred = [r for r in ran if r.get("predicted") is not None]
+    pa = {
+        f"predicted_{'lift' if p else 'no_lift'}_{'lifted' if q else 'not_lifted'}": sum(
+            1 for r in pred if r["predicted"] is p and bool(r["lifted"]) is q
+        )
+        for p in (True, False)
+        for q in (True, False)
+    }
+    rolled = {
+        f"{g}_{k}": sum(1 for r in ran if bool(r["lifted"]) is (g == "lifted") and r.get("rolled") is v)
+        for g in ("lifted", "not_lifted")
+        for k, v in (("rolled", True), ("slid", False), ("no_rise", None))
+    }
     return {
         "cells": len(rows),
         "cells_run": len(ran),
+        "prediction": pa
+        | {
+            "cells": len(pred),
+            "agree": pa["predicted_lift_lifted"] + pa["predicted_no_lift_not_lifted"],
+            "agreement": (pa["predicted_lift_lifted"] + pa["predicted_no_lift_not_lifted"]) / len(pred)
+            if pred
+            else None,
+        },
+        "rolled_or_slid": rolled,
         "infeasible_starts": len(rows) - len(ran) - not_run,
         "cells_not_run": not_run,
         "rule_lift_and_lifted": tp,
