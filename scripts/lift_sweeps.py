@@ -42,6 +42,8 @@ def render_push(doc: dict) -> str:
         f"{_pct(i['eq6_direction_met'], i['cells'])} | {i['rolled']} | {i['slid']} |",
         f"| outside the claim (no verdict) | {o['cells']} | {o['rose']} | {o['eq6_direction_met']} | | |",
         "",
+        "(*eq. 6 direction met*: every disc moved more than 0.01 of its radius the way eq. 6's y-dot points.)",
+        "",
         "Inside the claim, by radius ratio R2/R1:",
         "",
         "| R2/R1 | cells | rose |",
@@ -50,8 +52,15 @@ def render_push(doc: dict) -> str:
     out += [f"| {q} | {d['cells']} | {d['rose']} |" for q, d in i["by_ratio"].items()]
     out += [
         "",
+        f"Inside the claim, of the {i['rolled']} cells that rolled up {i['rolled_and_rose']} rose; of the {i['slid']} "
+        f"that slid, {i['slid_and_rose']}; {i['not_risen_slid']} of the {i['did_not_rise']} cells that did not rise "
+        "slid.",
+        "",
         f"Outside the claim, eq. 6 said *lift* in {o['eq6_says_lift']} cells (one contact below the line far "
-        f"enough to outweigh the other above it); {o['eq6_says_lift_and_rose']} of them rose.",
+        f"enough to outweigh the other above it) and {o['eq6_says_lift_and_rose']} of them rose; it said *down* "
+        f"(into the table) in {o['eq6_says_down']}, of which {o['eq6_says_down_and_did_not_rise']} did not rise; "
+        f"in {o['eq6_singular']} the finger contacts and the objects' contact are on one line (L singular, no "
+        "prediction).",
     ]
     if i["not_risen"]:
         out += ["", "Cells inside the claim that did not rise: " + "; ".join(
@@ -66,7 +75,9 @@ def render_push(doc: dict) -> str:
         f"{s['kd']:g} N s/m, limit {s['effort_limit']:g} N; rose: every disc up by {s['rise_threshold']:g} of its "
         f"radius; slid: slip above {doc['slip_threshold'] * 1e3:g} mm/s at more than {doc['slid_share']:.0%} of "
         f"the rise's samples. Largest pad tracking error inside the claim {doc['max_tracking_error_inside_mm']:.2f} "
-        f"mm. From docs/data/lift_push.json, {doc['date']}, `{doc['generated_by']}`.*",
+        f"mm (of the {s['distance'] * doc['R1'] * 1e3:g} mm push, R1 = {doc['R1'] * 100:g} cm: near the line the "
+        "discs must start at up to 20 times the pad speed). "
+        f"From docs/data/lift_push.json, {doc['date']}, `{doc['generated_by']}`.*",
     ]
     return "\n".join(out) + "\n"
 
@@ -124,6 +135,13 @@ def _common(workers: int) -> dict:
     }
 
 
+def left_radius() -> float:
+    """R1: the left disc of the lift scenario's grasp (models/scenarios/lift.yaml)."""
+    from rolldrake.simulation.runs.lift_scenario import lift_grasp, load_lift_scenario
+
+    return float(lift_grasp(load_lift_scenario()).objects[0].radius)
+
+
 def run_push(workers: int) -> None:
     from rolldrake.grids import lift_push as lp
     from rolldrake.simulation.runs.lift_push import PushSpec
@@ -138,6 +156,7 @@ def run_push(workers: int) -> None:
             "ratios": list(lp.DEFAULT_RATIOS),
         },
         "spec": dataclasses.asdict(PushSpec()),
+        "R1": left_radius(),
         "max_tracking_error_inside_mm": max((r["tracking_error_mm"] for r in inside), default=0.0),
         "verdict": v,
         "numbers": {
@@ -188,8 +207,18 @@ def main() -> None:
     ap.add_argument("--push", action="store_true")
     ap.add_argument("--torque", action="store_true")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--plot", action="store_true", help="redraw the PNGs from the committed JSON")
     args = ap.parse_args()
     sys.path.insert(0, str(ROOT))
+    if args.plot:
+        from rolldrake.grids import lift_push, lift_sweep
+
+        for name, fn, png in (
+            ("lift_push", lift_push.plot_push, "lift_push.png"),
+            ("lift_torque", lift_sweep.plot_sweep, "lift_sweep.png"),
+        ):
+            if (DATA / f"{name}.json").exists():
+                fn(json.loads((DATA / f"{name}.json").read_text())["rows"], IMG / png)
     if args.push:
         run_push(args.workers)
     if args.torque:

@@ -519,3 +519,17 @@ def test_bad_push_arguments_one_line(args, message, tmp_path, capfd):
     status, lines = run(capfd, "lift", "--out", str(tmp_path), *args)
     assert status == 2
     assert len(lines) == 1 and message in lines[0], lines
+
+
+def test_push_command_one_cell(tmp_path, capfd):
+    """`rolldrake lift --push` on a one-cell grid (one local Dask worker): the row, the verdict and the plot."""
+    status, _ = run(
+        capfd, "lift", "--push", "--heights", "-0.3", "--frictions", "1", "--ratios", "1", "--workers", "1",
+        "--out", str(tmp_path),
+    )  # fmt: skip
+    assert status == 0
+    rows = json.loads((tmp_path / "rows.json").read_text())
+    v = json.loads((tmp_path / "summary.json").read_text())
+    assert len(rows) == 1 and rows[0]["rule"] and rows[0]["rose"] and rows[0]["rolled"]
+    assert (v["inside_claim"]["cells"], v["inside_claim"]["rose"], v["outside_claim"]["cells"]) == (1, 1, 0)
+    assert (tmp_path / "push.png").stat().st_size > 1000

@@ -272,6 +272,10 @@ def plot_sweep(rows: list[dict], path, title: str = "") -> None:
                 mec="k" if agree else "tab:purple",
                 mew=0.8 if agree else 2.5,
             )
+            if r.get("rolled") is False:
+                ax.plot(h, mu, "+", color="k", ms=8, mew=1.3)
+            if r.get("predicted") is not None and r["predicted"] != ok:
+                ax.plot(h + 0.035, mu - 0.05, "v", color="tab:orange", ms=6)
             rise = min(r.get("rise_left") or 0.0, r.get("rise_right") or 0.0)
             ax.annotate(f"{rise:.1f}", (h, mu), textcoords="offset points", xytext=(0, 8), ha="center", fontsize=6)
         ax.axvline(0.0, color="k", ls="--", lw=1)
@@ -305,6 +309,8 @@ def plot_sweep(rows: list[dict], path, title: str = "") -> None:
         Line2D([], [], ls="", marker="o", mfc="tab:green", mec="k", label="lifted (equilibrium)"),
         Line2D([], [], ls="", marker="s", mfc="tab:red", mec="k", label="not lifted"),
         Line2D([], [], ls="", marker="s", mfc="w", mec="tab:purple", mew=2.5, label="rule wrong"),
+        Line2D([], [], ls="", marker="v", color="tab:orange", label="statics prediction wrong"),
+        Line2D([], [], ls="", marker="+", color="k", mew=1.3, label="slid while rising"),
         Line2D([], [], ls="", marker="x", color="0.6", label="infeasible start"),
         *(
             [Line2D([], [], ls="", marker="o", mfc="none", mec="0.75", label="not run (interrupted)")]
@@ -312,7 +318,9 @@ def plot_sweep(rows: list[dict], path, title: str = "") -> None:
             else []
         ),
     ]
-    fig.legend(handles=handles, fontsize=8, loc="outside lower center", ncol=4)
-    fig.suptitle(title or "Section X rule against the lift runs (numbers: the lower disc's rise in radii)")
+    fig.legend(handles=handles, fontsize=8, loc="outside lower center", ncol=6)
+    fig.suptitle(
+        title or "Section X rule against the constant-torque lift runs (numbers: the lower disc's rise in radii)"
+    )
     fig.savefig(path, dpi=100)
     plt.close(fig)
