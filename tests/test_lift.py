@@ -270,6 +270,10 @@ def test_sweep_cells_through_a_dask_scheduler():
     here = lift_cell(cells[1])
     assert rows[1]["rise_left"] == here["rise_left"] and rows[1]["rise_left"] > 0.3
     assert rows[0]["rise_left"] < 0.0
+    # the statics prediction (5 sin 45 = 3.5 N > 1.96 N at 225 deg; the rule says no at 160 deg) and the
+    # rise's slip rule: the default-size push rolls up (the default run slides < 0.15 mm/s outside impacts)
+    assert [r["predicted"] for r in rows] == [False, True]
+    assert rows[1]["rolled"] is True and rows[0]["rolled"] is None
 
 
 def run(capfd, *args):

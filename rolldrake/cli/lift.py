@@ -215,7 +215,9 @@ def _sweep(args) -> int:
         "cells run "
         f"({a['infeasible_starts']} infeasible starts); rule said lift: {a['rule_lift_and_lifted']} lifted, "
         f"{a['rule_lift_not_lifted']} not; "
-        f"rule said no lift: {a['rule_no_lift_not_lifted']} not lifted, {a['rule_no_lift_but_lifted']} lifted; wrote "
+        f"rule said no lift: {a['rule_no_lift_not_lifted']} not lifted, {a['rule_no_lift_but_lifted']} lifted; "
+        f"the rule and the statics of the push agree in {a['prediction']['agree']}; lifted rolling "
+        f"{a['rolled_or_slid']['lifted_rolled']}, sliding {a['rolled_or_slid']['lifted_slid']}; wrote "
         f"{out}/sweep.csv, sweep.png, summary.json"
     )
     return 0
