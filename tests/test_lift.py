@@ -440,7 +440,9 @@ def test_prescribed_push_above_the_line_presses_the_discs_into_the_table():
 
     r = push_cell({"h1": 0.15, "h2": 0.15, "friction": 0.5, "ratio": 1.0})
     assert not r["rule"] and not r["eq6_lifts"] and not r["rose"]
-    assert max(abs(x) for x in r["rise"]) < 0.01 and not r["off_table_end"]
+    assert max(r["rise"]) < 0.01 and not r["off_table_end"]  # no rise (0.01 R: the direction dead band)
+    # pressed down by the stalled pads (up to the 1000 N limit) into the point-contact table: under 0.05 R
+    assert min(r["rise"]) > -0.05
 
 
 def test_rolled_or_slid_by_hand():

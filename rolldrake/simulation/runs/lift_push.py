@@ -32,8 +32,8 @@ class PushSpec:
 
     speed: float = 0.05  # v [m/s], each pad inward
     distance: float = 0.1  # push distance in radii of the left disc
-    kp: float = 1e5  # PD stiffness [N/m]
-    kd: float = 150.0  # PD damping [N s/m]
+    kp: float = 1e6  # PD stiffness [N/m]
+    kd: float = 500.0  # PD damping [N s/m]
     effort_limit: float = 1000.0  # [N] the actuator's force limit
     pad_mass: float = 0.05  # [kg]
     pad_width: float = 0.006  # [m] thickness of the pad (outwards from its face)
