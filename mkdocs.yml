@@ -110,6 +110,7 @@ nav:
       - decisions/contact-kinematics-rows.md
       - decisions/lift-parameters.md
       - decisions/lift-rule-reading.md
+      - decisions/lift-push.md
       - decisions/stopping-runs.md
       - decisions/batched-analysis.md
       - decisions/dask-cells.md
