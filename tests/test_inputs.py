@@ -302,8 +302,11 @@ def test_no_command_declares_extra_bad_input_classes():
 #: The modules that still raise a plain ValueError, each for a broken invariant of the
 #: code (a bug), never for a user's file or flag: the specs' path grammar (caught at once, a
 #: SpecError to the user), a singular partition and a mixed batch (callers check first),
-#: duplicate system names in a diagram.
+#: duplicate system names in a diagram, a validation row given both a budget and a tolerance (or
+#: neither), an ellipse run asked for a support the code does not build.
 VALUE_ERROR_MODULES = {
+    "rolldrake/simulation/validation/rows.py",
+    "rolldrake/simulation/validation/runs.py",
     "rolldrake/grids/spec.py",
     "rolldrake/analysis/forces.py",
     "rolldrake/analysis/batch.py",

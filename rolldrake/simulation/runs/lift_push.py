@@ -26,6 +26,11 @@ RISING_SPEED = 5e-3
 SLID_SHARE = 0.1
 
 
+class InfeasibleStart(Exception):
+    """A cell whose finger contact heights cannot be taken (off the disc, or too near the table): the cell's
+    outcome, not an error of the sweep."""
+
+
 @dataclass(frozen=True)
 class PushSpec:
     """The prescribed push (ours; docs/decisions/lift-push.md)."""
@@ -93,7 +98,7 @@ def push_grasp(h1: float, h2: float, radius: float, mass: float, ratio: float, f
     for name, c, R, h, left in (("f1", c1, R1, h1, True), ("f2", c2, R2, h2, False)):
         s = (qy + h * R1 - c[1]) / R
         if not -0.95 < s < 0.95 or qy + h * R1 < 0.15 * R1:
-            raise ValueError(f"finger {name}: height {h:+g} R1 is off its disc or within 0.15 R1 of the table")
+            raise InfeasibleStart(f"finger {name}: height {h:+g} R1 is off its disc or within 0.15 R1 of the table")
         a = math.degrees(math.pi - math.asin(s) if left else math.asin(s))
         alphas.append(a)
     fcs = [
@@ -151,7 +156,7 @@ def push_cell(params: dict) -> dict:
     row = {"h1": h1, "h2": h2, "friction": mu, "ratio": ratio, "rule": bool(h1 < 0 and h2 < 0)}
     try:
         grasp, alphas = push_grasp(h1, h2, o.radius, o.mass, ratio, mu)
-    except ValueError as e:
+    except InfeasibleStart as e:
         return row | {"failure": f"infeasible start: {e}"}
     R1 = o.radius
     D = spec.distance * R1

@@ -55,6 +55,14 @@ TIME_STEP = 1e-4
 #: run: 4e-5 N); the first 10 ms (the start's transient) are left out. Sum < 2e-4 N; the tolerance is
 #: ten times it, 2e-3 N (0.6 % of the force)
 FORCE_TOL = 2e-3
+#: the same as terms: the three estimates and the factor ten over their sum (the estimates are bounds read
+#: off one run, not derived for every state)
+FORCE_BUDGET = {
+    "penetration": 2e-5,
+    "force direction lag": 2e-8,
+    "position drift": 1e-4,
+    "margin to ten times their sum": FORCE_TOL - (2e-5 + 2e-8 + 1e-4),
+}
 
 
 def pair_dict(angle: float = 0.0) -> dict:
@@ -218,12 +226,11 @@ def at_speed_rows(duration: float = 0.1, t_from: float = 0.01) -> tuple[list[Row
                     f"{title}: object contact force, eq. 11 on the logged states",
                     along,
                     log["force"][k],
-                    tolerance=FORCE_TOL,
+                    budget=FORCE_BUDGET,
                     unit="N",
                     contact_model="point",
                     note=f"hand value F - m R Omega^2 = {SQUEEZE - MASS * RADIUS * w**2:.4f} N; from {t_from:g} s "
-                    f"(dt {TIME_STEP:g} s); tolerance budget: penetration 2e-5 N, force direction lag 2e-8 N, "
-                    "position drift < 1e-4 N: sum < 2e-4 N, tolerance ten times it",
+                    f"(dt {TIME_STEP:g} s)",
                 )
             )
     return rows, curves
