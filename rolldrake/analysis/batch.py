@@ -30,7 +30,7 @@ import numpy as np
 from rolldrake.analysis.forces import MARGIN_W_RTOL
 from rolldrake.analysis.grasp import Grasp, GraspError
 from rolldrake.analysis.rank import RANK_RTOL
-from rolldrake.analysis.simplex import condition_3_cells, friction_cells, margin_cells
+from rolldrake.analysis.simplex import condition_3_cells, friction_cells, kappa_cells, margin_cells
 
 #: cells whose object-contact columns of A V are this close to dependent go to `analyze`
 _PARTITION_RTOL = 1e-6
@@ -171,26 +171,44 @@ def squeeze_margin(fd: ForceData) -> tuple[np.ndarray, np.ndarray]:
     return _clean(t), ~ok
 
 
-def friction_margin(fd: ForceData) -> tuple[np.ndarray, np.ndarray]:
+def friction_margin(fd: ForceData, exact: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """The margin of `forces.condition_3` (docs/decisions/friction-margin.md, "Friction
     margin"): 1 - kappa*, kappa* the least fraction of the friction
     coefficients with which a pure internal force presses every contact
     inside its cone; 0 where Condition 3 fails. For planar contacts,
-    `simplex.friction_cells` bisects kappa* with the feasibility rule of
-    `forces.friction_margin` (w* >= MARGIN_W_RTOL) to 2**-14 (`analyze`
-    brackets it to 16**-3, both from above). kappa* < 1 iff an internal force
+    `simplex.kappa_cells` computes kappa* exactly (Dinkelbach's iteration, checked by
+    one phase-1 program just below it) with the feasibility rule of
+    `forces.friction_margin` (w* >= MARGIN_W_RTOL); the few cells whose check fails, and
+    every cell with exact=False (the reference), are bisected by `simplex.friction_cells`
+    to 2**-14 from above. kappa* < 1 iff an internal force
     has every cone multiplier > 0, i.e. iff the squeeze program's t* > 0: only
-    those cells need the bisection, whose upper end starts at that witness'
+    those cells need programs; the bisection's upper end starts at that witness'
     ratio. Also a mask of cells it could not solve."""
     N = len(fd.cells)
     kappa = np.ones(N)
     fail = np.zeros(N, dtype=bool)
-    go = (fd.condition_3 == 1) & (fd.squeeze_t > 0)
-    if go.any():
-        k, ok = friction_cells(np.ascontiguousarray(fd.D[go]), np.ascontiguousarray(fd.squeeze_y[go]), MARGIN_W_RTOL)
-        kappa[go] = k
-        fail[go] = ~ok
+    go = np.flatnonzero((fd.condition_3 == 1) & (fd.squeeze_t > 0))
+    if len(go):
+        D = np.ascontiguousarray(fd.D[go])
+        if exact:
+            k, status = kappa_cells(D, MARGIN_W_RTOL)
+            kappa[go] = k
+            bisect = status >= 2
+        else:
+            bisect = np.ones(len(go), dtype=bool)
+        if bisect.any():
+            sel = go[bisect]
+            k, ok = friction_cells(
+                np.ascontiguousarray(fd.D[sel]), np.ascontiguousarray(fd.squeeze_y[sel]), MARGIN_W_RTOL
+            )
+            kappa[sel] = k
+            fail[sel] = ~ok
     return np.where(fd.condition_3 == 1, _clean(1.0 - kappa), 0.0), fail
+
+
+def friction_margin_bisection(fd: ForceData) -> tuple[np.ndarray, np.ndarray]:
+    """`friction_margin` by bisection alone (the reference the exact margin is tested against)."""
+    return friction_margin(fd, exact=False)
 
 
 #: the margin function used by `analyze_batch` (swap for another definition of
@@ -417,6 +435,7 @@ __all__ = [
     "batch_from_grasps",
     "batch_rows",
     "friction_margin",
+    "friction_margin_bisection",
     "reference_row",
     "shape_key",
     "squeeze_margin",

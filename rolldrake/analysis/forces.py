@@ -13,6 +13,7 @@ import numpy as np
 
 from rolldrake.analysis.cones import block_diag
 from rolldrake.analysis.lp import Block, LPStatus, solve_blocks
+from rolldrake.analysis.simplex import kappa_certified
 
 
 def times_block_diag(M: np.ndarray, blocks: list[np.ndarray]) -> np.ndarray:
@@ -470,8 +471,33 @@ MARGIN_W_RTOL = 1e-4
 KAPPA_FLOOR = 1e-9
 
 
+#: Planar grasps with at most this many contacts get kappa* exactly from `simplex.kappa_star`
+#: (a dense tableau of about (3 m + 5 nc) x (13 nc) entries); larger ones use CLP's bisection.
+EXACT_MAX_CONTACTS = 24
+
+
 def friction_margin(p: Condition3Problem) -> tuple[float, float, np.ndarray | None]:
-    """(kappa, kappa_y, y): the smallest friction ratio kappa found at which
+    """(kappa, kappa_y, y): kappa* the least friction ratio at which the squeeze LP
+    (`squeeze_block`) presses every contact with w* >= MARGIN_W_RTOL, y its multipliers in
+    the cones of friction kappa_y mu (kappa_y = kappa); (1, 1, None) if none does even with
+    the full cones. Planar grasps (up to EXACT_MAX_CONTACTS contacts): exactly, by
+    Dinkelbach's iteration on the linear-fractional form (`simplex.kappa_star`,
+    docs/decisions/friction-margin.md); others: `friction_margin_bisection`."""
+    nc = len(p.cone_sizes)
+    if not (p.planar and all(s == 2 for s in p.cone_sizes) and 0 < nc <= EXACT_MAX_CONTACTS):
+        return friction_margin_bisection(p)
+    kappa, y, status = kappa_certified(np.ascontiguousarray(p.DBtV), MARGIN_W_RTOL)
+    if status in (2, 3):
+        return friction_margin_bisection(p)
+    if status == 1:
+        return 1.0, 1.0, None
+    return kappa, kappa, y
+
+
+def friction_margin_bisection(p: Condition3Problem) -> tuple[float, float, np.ndarray | None]:
+    """The reference of `friction_margin`, by search rather than exactly (the margin
+    before it was computed exactly; spatial and large grasps still use it).
+    (kappa, kappa_y, y): the smallest friction ratio kappa found at which
     the squeeze LP (`squeeze_block`) presses every contact, and its multipliers
     y in the cones of friction kappa_y mu; (1, 1, None) if none does even with
     the full cones. kappa ~ 0 and 1 first, then points

@@ -59,13 +59,20 @@ def _iterate(T, basis, n_enter, max_iter):
 
 @njit(cache=True)
 def simplex(A, b, c, phase2, x, feas_rtol=FEAS_RTOL):
+    """`simplex_basis` without the basis."""
+    basis = np.empty(A.shape[0], dtype=np.int64)
+    return simplex_basis(A, b, c, phase2, x, feas_rtol, basis)
+
+
+@njit(cache=True)
+def simplex_basis(A, b, c, phase2, x, feas_rtol, basis):
     """min c.x s.t. A x = b, x >= 0 (two phases, Bland's rule), feasible when
     the artificials sum to at most feas_rtol (1 + |b|_1); the solution is
     written to x (len >= A.shape[1]; untouched unless phase2 is optimal).
-    Returns (status, value): 0 optimal, 1 infeasible, 2 unbounded, 3 not finished."""
+    Returns (status, value): 0 optimal, 1 infeasible, 2 unbounded, 3 not finished;
+    the final basis is left in `basis` (column indices, >= A.shape[1] for artificials)."""
     m, n = A.shape
     T = np.zeros((m + 1, n + m + 1))
-    basis = np.empty(m, dtype=np.int64)
     bnorm = 0.0
     for i in range(m):
         s = 1.0 if b[i] >= 0 else -1.0
@@ -169,8 +176,59 @@ FRAC_FEAS_RTOL = 1e-12
 
 
 @njit(cache=True)
+def _phase1_rows(rows, nv, w_min):
+    """The rows of the friction margin's phase-1 program that do not depend on kappa
+    (y scaled by 1 / w_min): per contact y_2c + y_2c+1 - s_c = 1, per edge y + u = 1 / w_min."""
+    nc = nv // 2
+    top = 1.0 / w_min
+    nr, ncol = rows + nc + nv, nv + nc + nv  # y, normal slacks, upper slacks
+    A = np.zeros((nr, ncol))
+    b = np.zeros(nr)
+    for k in range(nc):
+        b[rows + k] = 1.0
+        A[rows + k, 2 * k] = 1.0
+        A[rows + k, 2 * k + 1] = 1.0
+        A[rows + k, nv + k] = -1.0
+    for j in range(nv):
+        b[rows + nc + j] = top
+        A[rows + nc + j, j] = 1.0
+        A[rows + nc + j, nv + nc + j] = 1.0
+    return A, b
+
+
+@njit(cache=True)
+def _phase1(A, b, Dn, Dt, kappa):
+    """Whether kappa is feasible (D(kappa) y = 0 in the rows of `_phase1_rows`), or 3: not finished."""
+    rows, nv = Dn.shape
+    for i in range(rows):
+        for j in range(nv):
+            A[i, j] = Dn[i, j] + kappa * Dt[i, j]
+    zero_c = np.zeros(A.shape[1])
+    st, _ = simplex(A, b, zero_c, False, zero_c, FRAC_FEAS_RTOL)
+    return st
+
+
+@njit(cache=True)
+def _edge_parts(D):
+    """D_n, D_t of D = D_B^T V: each contact's two edge columns split into their
+    normal part (the mean) and their friction part (+- half the difference)."""
+    rows, nv = D.shape
+    Dn = np.zeros((rows, nv))
+    Dt = np.zeros((rows, nv))
+    for i in range(rows):
+        for k in range(nv // 2):
+            g = 0.5 * (D[i, 2 * k] + D[i, 2 * k + 1])
+            h = 0.5 * (D[i, 2 * k] - D[i, 2 * k + 1])
+            Dn[i, 2 * k] = Dn[i, 2 * k + 1] = g
+            Dt[i, 2 * k] = h
+            Dt[i, 2 * k + 1] = -h
+    return Dn, Dt
+
+
+@njit(cache=True)
 def friction_cells(D, Y, w_min):
-    """kappa* per cell for planar contacts (two cone columns per contact, edges
+    """The reference of `kappa_cells` (the batch's friction margin before it was exact):
+    kappa* per cell for planar contacts (two cone columns per contact, edges
     n + mu t and n - mu t), as `forces.friction_margin` decides feasibility:
     the least kappa for which some 0 <= y <= 1 has D(kappa) y = 0 with every
     contact's normal force y_2c + y_2c+1 >= w_min, where D(kappa) = D_n +
@@ -187,43 +245,19 @@ def friction_cells(D, Y, w_min):
     ok False when a program did not finish."""
     N, rows, nv = D.shape
     nc = nv // 2
-    top = 1.0 / w_min
-    nr, ncol = rows + nc + nv, nv + nc + nv  # y, normal slacks, upper slacks
-    A = np.zeros((nr, ncol))
-    b = np.zeros(nr)
-    zero_c = np.zeros(ncol)
-    for k in range(nc):
-        b[rows + k] = 1.0
-        A[rows + k, 2 * k] = 1.0
-        A[rows + k, 2 * k + 1] = 1.0
-        A[rows + k, nv + k] = -1.0
-    for j in range(nv):
-        b[rows + nc + j] = top
-        A[rows + nc + j, j] = 1.0
-        A[rows + nc + j, nv + nc + j] = 1.0
+    A, b = _phase1_rows(rows, nv, w_min)
     out = np.ones(N)
     ok = np.ones(N, dtype=np.bool_)
-    Dn = np.zeros((rows, nv))
-    Dt = np.zeros((rows, nv))
     for cell in range(N):
         k0 = 0.0
         for k in range(nc):
             a0, a1 = Y[cell, 2 * k], Y[cell, 2 * k + 1]
             k0 = max(k0, abs(a0 - a1) / (a0 + a1))
-        for i in range(rows):
-            for k in range(nc):
-                g = 0.5 * (D[cell, i, 2 * k] + D[cell, i, 2 * k + 1])
-                h = 0.5 * (D[cell, i, 2 * k] - D[cell, i, 2 * k + 1])
-                Dn[i, 2 * k] = Dn[i, 2 * k + 1] = g
-                Dt[i, 2 * k] = h
-                Dt[i, 2 * k + 1] = -h
+        Dn, Dt = _edge_parts(D[cell])
         lo, hi = 0.0, 1.0
         for step in range(FRAC_STEPS + 2):
             kappa = 0.0 if step == 0 else (k0 if step == 1 else 0.5 * (lo + hi))
-            for i in range(rows):
-                for j in range(nv):
-                    A[i, j] = Dn[i, j] + kappa * Dt[i, j]
-            st, _ = simplex(A, b, zero_c, False, zero_c, FRAC_FEAS_RTOL)
+            st = _phase1(A, b, Dn, Dt, kappa)
             if st == 3:
                 ok[cell] = False
                 break
@@ -280,3 +314,274 @@ def condition_3_cells(D, W, n_finger_cols):
                     break
         out[cell] = verdict
     return out, ok
+
+
+#: the exact friction margin (`kappa_star`): Dinkelbach steps at most, and the stop:
+#: the step's program value F >= -KAPPA_STOP (F in units of the friction ratio)
+KAPPA_ITER = 60
+KAPPA_STOP = 1e-12
+#: ... or the last step shrank kappa by less than this (relative)
+KAPPA_STEP = 1e-9
+#: the steps' weights (denominators of the last iterate) are kept above this: smaller ones
+#: (normal forces near w_min) leave the dense tableau without its accuracy
+KAPPA_WEIGHT_FLOOR = 1e-3
+
+
+@njit(cache=True)
+def _refine(A, b, c, basis, x):
+    """The basic solution of the final basis solved anew from A and b (Gaussian
+    elimination with partial pivoting over the basic columns; rows left to artificials
+    are redundant), which the tableau's accumulated round-off otherwise spoils; returns c.x."""
+    m, n = A.shape
+    k = 0
+    for j in basis:
+        if j < n:
+            k += 1
+    cols = np.empty(k, dtype=np.int64)
+    M = np.empty((m, k + 1))
+    q = 0
+    for j in basis:
+        if j < n:
+            cols[q] = j
+            M[:, q] = A[:, j]
+            q += 1
+    M[:, k] = b
+    used = np.zeros(m, dtype=np.bool_)
+    prow = np.empty(k, dtype=np.int64)
+    for q in range(k):
+        r, best = -1, 0.0
+        for i in range(m):
+            if not used[i] and abs(M[i, q]) > best:
+                r, best = i, abs(M[i, q])
+        if r < 0:
+            return np.inf  # singular: keep the tableau's solution
+        used[r] = True
+        prow[q] = r
+        for i in range(m):
+            if i != r and M[i, q] != 0.0:
+                f = M[i, q] / M[r, q]
+                M[i, q:] -= f * M[r, q:]
+    x[:n] = 0.0
+    val = 0.0
+    for q in range(k):
+        r = prow[q]
+        v = M[r, k] / M[r, q]
+        x[cols[q]] = v
+        val += c[cols[q]] * v
+    return val
+
+
+@njit(cache=True)
+def _is_force(G, H, w_min, x):
+    """Whether the program's (f, g) is what it claims: w_min <= f <= 2 and G f + H g = 0
+    (to 1e-9 of the terms' size)."""
+    rows, nc = G.shape
+    for k in range(nc):
+        if x[k] < -1e-9 or x[k] > 2.0 - w_min + 1e-9:
+            return False
+    for i in range(rows):
+        acc = 0.0
+        size = 0.0
+        for k in range(nc):
+            fk = w_min + x[k]
+            gk = x[nc + k] - x[2 * nc + k]
+            acc += G[i, k] * fk + H[i, k] * gk
+            size += abs(G[i, k] * fk) + abs(H[i, k]) * (x[nc + k] + x[2 * nc + k])
+        if abs(acc) > 1e-9 * (size + w_min):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _fraction_program(G, H, w_min, kappa, weight, A, b, c):
+    """A Dinkelbach program: F = min t over (f, g) with G f + H g = 0 (a pure internal
+    force, eq. 13: f_c the normal force of contact c, g_c its friction force in units of
+    mu), w_min <= f_c <= 2 and, per contact, the pieces |g_c| - kappa f_c <= t d_c and
+    |g_c| - kappa (2 - f_c) <= t e_c with weights weight = (d, e) (the denominators at
+    the last iterate). Written for `simplex` (x >= 0) with f = w_min + p, g = g+ - g-,
+    t = t' - shift and a slack per inequality: columns p, g+, g-, the slacks of f <= 2,
+    the 4 slacks of the pieces, t'. Returns shift."""
+    rows, nc = G.shape
+    A[:, :] = 0.0
+    big = 0.0
+    for q in range(2 * nc):
+        big = max(big, weight[q])
+    shift = 2.0 * kappa / big + 1.0  # t >= (|g| - kappa D_i) / weight_i >= -2 kappa / max(weight)
+    tcol = 8 * nc
+    for i in range(rows):
+        acc = 0.0
+        for k in range(nc):
+            A[i, k] = G[i, k]
+            A[i, nc + k] = H[i, k]
+            A[i, 2 * nc + k] = -H[i, k]
+            acc += G[i, k]
+        b[i] = -w_min * acc
+    for k in range(nc):
+        r = rows + k
+        A[r, k] = 1.0
+        A[r, 3 * nc + k] = 1.0
+        b[r] = 2.0 - w_min
+        for q in range(4):
+            r = rows + nc + 4 * k + q
+            s = 1.0 if q % 2 == 0 else -1.0  # +g or -g
+            wq = weight[k] if q < 2 else weight[nc + k]
+            A[r, nc + k] = s
+            A[r, 2 * nc + k] = -s
+            A[r, 4 * nc + 4 * k + q] = 1.0
+            A[r, tcol] = -wq
+            if q < 2:  # |g| - kappa f <= t d
+                A[r, k] = -kappa
+                b[r] = kappa * w_min - wq * shift
+            else:  # |g| - kappa (2 - f) <= t e
+                A[r, k] = kappa
+                b[r] = kappa * (2.0 - w_min) - wq * shift
+    c[:] = 0.0
+    c[tcol] = 1.0
+    return shift
+
+
+@njit(cache=True)
+def kappa_star(G, H, w_min):
+    """The least friction fraction kappa* of one planar grasp, exactly (to round-off),
+    for the feasibility rule of `forces.friction_margin_bisection`: kappa is feasible
+    when some multipliers 0 <= y <= 1 of the cone edges n +- kappa mu t have
+    D(kappa) y = 0 and every normal force y_a + y_b >= w_min. With f = y_a + y_b and
+    g = kappa (y_a - y_b) the edges' bilinear terms become linear: kappa is feasible iff
+    some (f, g) with G f + H g = 0 and w_min <= f <= 2 has |g_c| <= kappa h_c, h_c =
+    min(f_c, 2 - f_c) (y_a, y_b in [0, 1]), so kappa* = min over that polytope of
+    max_c |g_c| / h_c, a generalized linear-fractional program, solved by the
+    Dinkelbach-type iteration of Crouzeix, Ferland and Schaible (1985/86) for a max
+    of ratios: from a force with ratio kappa_k, minimize max_i (N_i - kappa_k D_i) /
+    D_i(x_k) (numerators +-g_c, denominators f_c and 2 - f_c, `_fraction_program`);
+    its optimum x_k+1 has the ratio kappa_k+1 <= kappa_k, and kappa_k = kappa* when
+    the optimum is 0. The denominators of the last iterate as weights make the steps
+    superlinear (with weights 1 they crawl where kappa* needs a normal force near
+    w_min). kappa = 0 is tried first, then the steps start at kappa = 1 (weights 1),
+    which also decides whether any kappa <= 1 is feasible.
+
+    G, H (rows, nc): D_B^T applied to each contact's normal and to its friction part
+    (the half sum and half difference of its two edge columns). Returns (kappa, y, status):
+    status 0 found (y the multipliers at kappa, edges n +- kappa mu t), 1 no force even
+    with kappa = 1 (kappa = 1, y = 0), 3 a program did not finish."""
+    rows, nc = G.shape
+    nr, ncol = rows + 5 * nc, 8 * nc + 1
+    A = np.zeros((nr, ncol))
+    b = np.zeros(nr)
+    c = np.zeros(ncol)
+    x = np.zeros(ncol)
+    f = np.zeros(nc)
+    g = np.zeros(nc)
+    y = np.zeros(2 * nc)
+    weight = np.ones(2 * nc)
+    basis = np.empty(nr, dtype=np.int64)
+    kappa = 0.0
+    found = False
+    for it in range(KAPPA_ITER + 2):
+        shift = _fraction_program(G, H, w_min, kappa, weight, A, b, c)
+        st, val = simplex_basis(A, b, c, True, x, FEAS_RTOL, basis)
+        if st == 0:
+            x0 = x.copy()
+            v = _refine(A, b, c, basis, x)
+            if v == np.inf:
+                x[:] = x0
+            else:
+                val = v
+        if st == 0 and not _is_force(G, H, w_min, x):
+            st = 3  # the tableau lost its accuracy
+        if st != 0:
+            if found:
+                break  # kappa is attained by f, g; later steps only refine it
+            return 1.0, y, (1 if st == 1 and it == 0 else 3)
+        F = val - shift
+        if found and F >= -KAPPA_STOP:
+            break  # kappa is kappa*: f, g hold its force
+        if it == 0 and F <= KAPPA_STOP:
+            for k in range(nc):  # a frictionless squeeze: f from this program, g = 0
+                f[k] = w_min + x[k]
+                g[k] = 0.0
+            kappa, found = 0.0, True
+            break
+        if it == 0:
+            kappa = 1.0  # F(1) decides whether any kappa <= 1 is feasible, and starts the steps
+            continue
+        if not found and F > KAPPA_STOP:
+            return 1.0, y, 1  # kappa = 1 is not feasible either
+        ratio = 0.0
+        for k in range(nc):
+            fk = w_min + x[k]
+            gk = x[nc + k] - x[2 * nc + k]
+            h = min(fk, 2.0 - fk)
+            if abs(gk) > 0.0:
+                ratio = max(ratio, abs(gk) / h if h > 0.0 else np.inf)
+        if found and ratio >= kappa:
+            break  # no progress (round-off): kappa and its force stand
+        for k in range(nc):
+            f[k] = w_min + x[k]
+            g[k] = x[nc + k] - x[2 * nc + k]
+            weight[k] = max(f[k], KAPPA_WEIGHT_FLOOR)
+            weight[nc + k] = max(2.0 - f[k], KAPPA_WEIGHT_FLOOR)
+        step = kappa - ratio
+        kappa, found = ratio, True
+        if step <= KAPPA_STEP * max(kappa, 1e-3):
+            break  # converged (superlinearly: the next step would be far smaller)
+    for k in range(nc):
+        d = g[k] / kappa if kappa > 0.0 else 0.0
+        y[2 * k] = min(max(0.5 * (f[k] + d), 0.0), 1.0)
+        y[2 * k + 1] = min(max(0.5 * (f[k] - d), 0.0), 1.0)
+    return kappa, y, 0
+
+
+@njit(cache=True)
+def split_edges(D):
+    """D = D_B^T V (rows, 2 nc), two edge columns per planar contact -> (G, H): per contact
+    the normal part (half sum of its columns) and the friction part (half difference)."""
+    rows, nv = D.shape
+    nc = nv // 2
+    G = np.zeros((rows, nc))
+    H = np.zeros((rows, nc))
+    for i in range(rows):
+        for k in range(nc):
+            G[i, k] = 0.5 * (D[i, 2 * k] + D[i, 2 * k + 1])
+            H[i, k] = 0.5 * (D[i, 2 * k] - D[i, 2 * k + 1])
+    return G, H
+
+
+#: `kappa_certified`: kappa* - KAPPA_CERTIFY (1 + kappa*) must be infeasible
+KAPPA_CERTIFY = 1e-6
+
+
+@njit(cache=True)
+def kappa_certified(D, w_min):
+    """`kappa_star` of D = D_B^T V (rows, 2 nc), checked: the phase-1 program of
+    `friction_cells` (the bisection's own feasibility rule) must find kappa* -
+    KAPPA_CERTIFY (1 + kappa*) infeasible. Returns (kappa, y, status): status as
+    `kappa_star`, and 2 where the check fails (a step of the iteration stopped early:
+    the caller bisects instead)."""
+    G, H = split_edges(D)
+    kappa, y, st = kappa_star(G, H, w_min)
+    if st != 0 or kappa == 0.0:
+        return kappa, y, st
+    below = kappa - KAPPA_CERTIFY * (1.0 + kappa)
+    if below <= 0.0:
+        below = 0.0
+    A, b = _phase1_rows(D.shape[0], D.shape[1], w_min)
+    Dn, Dt = _edge_parts(D)
+    ph = _phase1(A, b, Dn, Dt, below)
+    if ph == 1:
+        return kappa, y, 0
+    return kappa, y, 2
+
+
+@njit(cache=True)
+def kappa_cells(D, w_min):
+    """`kappa_certified` per cell of D = D_B^T V (N, rows, 2 nc). Returns (kappa, status)
+    per cell: kappa 1 where no force fits the full cones (status 1); status 2 or 3: the
+    caller bisects those cells (`friction_cells`)."""
+    N = D.shape[0]
+    out = np.ones(N)
+    status = np.zeros(N, dtype=np.int64)
+    for cell in range(N):
+        k, _, st = kappa_certified(D[cell], w_min)
+        out[cell] = k
+        status[cell] = st
+    return out, status
