@@ -1,14 +1,17 @@
 """Condition 3: paper form (eq. 21) against the direct form, hand checks,
 unbounded/infeasible handling, the margin, and eq. 11."""
 
+import copy
+
 import numpy as np
 import pytest
 import yaml
-from conftest import GRASPS, random_grasp
+from conftest import GRASPS, random_grasp, random_grasp_dict
 
 import rolldrake
 from rolldrake.analysis import forces
 from rolldrake.analysis.forces import condition_3, condition_3_direct
+from rolldrake.analysis.grasp import GraspError, grasp_from_dict
 from rolldrake.analysis.report import condition_3_problem
 from rolldrake.simulation.numerics.contact_map import object_contact_force
 
@@ -284,3 +287,57 @@ def test_program_clp_gives_up_on_is_solved_and_agrees_with_its_neighbours():
     at = infeasible(220.0)
     assert at == infeasible(219.0) == infeasible(221.0)
     assert not at[0] and len(at[1]) == 6
+
+
+#: The bisection (`forces.friction_margin_bisection`) brackets kappa* to 16**-3 from above;
+#: the exact kappa* is certified to KAPPA_CERTIFY (1 + kappa) from below (simplex.kappa_certified).
+BISECTION_TOL = 16.0**-3 + 1e-9
+EXACT_TOL = 2e-6
+
+
+def _exact_against_bisection(p, where):
+    """Exact kappa* within the bisection's bracket, and its witness an internal force
+    inside the cones of friction kappa* mu with every normal force >= MARGIN_W_RTOL."""
+    ke, ky, ye = forces.friction_margin(p)
+    kb, _, yb = forces.friction_margin_bisection(p)
+    assert (ye is None) == (yb is None), where
+    if ye is None:
+        return None
+    assert -EXACT_TOL <= kb - ke <= BISECTION_TOL, (where, ke, kb)
+    f = p.V_kappa_times(ky, ye)
+    # D_B^T f = 0 to round-off of multipliers of order one
+    assert np.abs(p.D_B.T @ f).max() < 1e-9, where
+    fn, ft = ye[0::2] + ye[1::2], np.abs(ye[0::2] - ye[1::2]) * ky
+    assert np.all(fn >= forces.MARGIN_W_RTOL * (1 - 1e-6)) and np.all(ye <= 1 + 1e-9), where
+    # in the cones of friction kappa* mu, to the round-off of CLP's multipliers (>= -1e-11 in the fallback)
+    assert np.all(ft <= ke * fn * (1 + 1e-9) + 1e-9), where
+    return ke
+
+
+def test_exact_margin_equals_the_bisection_on_table_1_and_random_grasps(rng):
+    """kappa* from Dinkelbach's iteration (forces.friction_margin) against the bisection
+    it replaced, on the Table I grasps and their perturbations (friction, finger angles)
+    and on random trees of discs; some of each need friction (0 < kappa* < 1)."""
+    inside = 0
+    for name in ("fig3a", "fig3b", "fig3c", "fig3d", "chain3", "disc3", "unequal2"):
+        d0 = yaml.safe_load((GRASPS / f"{name}.yaml").read_text())
+        for trial in range(25):
+            d = copy.deepcopy(d0)
+            if trial:
+                d["friction"] = float(rng.uniform(0.02, 1.2))
+                for f in d["finger_contacts"]:
+                    f["angle_deg"] = float(rng.uniform(0, 360)) if rng.random() < 0.6 else f["angle_deg"]
+            try:
+                p = condition_3_problem(grasp_from_dict(d, name))
+            except (GraspError, ValueError):
+                continue
+            k = _exact_against_bisection(p, (name, trial))
+            inside += k is not None and 0 < k < 1
+    for trial in range(40):
+        try:
+            p = condition_3_problem(grasp_from_dict(random_grasp_dict(rng, 2, int(rng.integers(1, 4)))))
+        except (GraspError, ValueError):
+            continue
+        k = _exact_against_bisection(p, ("random", trial))
+        inside += k is not None and 0 < k < 1
+    assert inside >= 30, inside

@@ -7,7 +7,13 @@ import pytest
 import yaml
 from conftest import GRASPS, ROOT, random_grasp_dict
 
-from rolldrake.analysis.batch import analyze_batch, batch_from_grasps, batch_rows, reference_row
+from rolldrake.analysis.batch import (
+    analyze_batch,
+    batch_from_grasps,
+    batch_rows,
+    friction_margin_bisection,
+    reference_row,
+)
 from rolldrake.analysis.grasp import GraspError, grasp_from_dict
 from rolldrake.grids.maps import analyze_cells, load_map_spec, map_spec_from_dict
 from rolldrake.grids.spec import SpecError
@@ -267,3 +273,21 @@ def test_the_fast_path_refuses_what_the_limits_table_refuses(grasp, paths, value
     rows = analyze_cells(base, paths, np.array([[value]]), grasp)
     assert message in rows[0]["error"], rows[0]
     assert rows[0]["condition_3"] is None
+
+
+def test_exact_batch_margin_equals_its_bisection(rng):
+    """The batch's exact kappa* (simplex.kappa_cells) against its bisection
+    (batch.friction_margin_bisection, 2**-14 from above) on perturbed Table I (c), (d) and chain cells."""
+    for name in ("fig3c", "fig3d", "chain3"):
+        grasps = []
+        for c in perturbed(rng, yaml.safe_load((GRASPS / f"{name}.yaml").read_text()), 60):
+            try:
+                grasps.append(grasp_from_dict(c, name))
+            except GraspError:
+                pass
+        b = batch_from_grasps(grasps)
+        exact, bisect = analyze_batch(b), analyze_batch(b, margin=friction_margin_bisection)
+        both = np.isfinite(exact.margin) & np.isfinite(bisect.margin)
+        d = exact.margin[both] - bisect.margin[both]  # margin = 1 - kappa: the bisection's kappa is from above
+        assert np.all(d >= -2e-6) and np.all(d <= 2.0**-14 + 2e-6), (name, d.min(), d.max())
+        assert np.count_nonzero((exact.margin > 0) & (exact.margin < 1)) >= 5, name

@@ -227,22 +227,13 @@ def _edge_parts(D):
 
 @njit(cache=True)
 def friction_cells(D, Y, w_min):
-    """The reference of `kappa_cells` (the batch's friction margin before it was exact):
-    kappa* per cell for planar contacts (two cone columns per contact, edges
-    n + mu t and n - mu t), as `forces.friction_margin` decides feasibility:
-    the least kappa for which some 0 <= y <= 1 has D(kappa) y = 0 with every
-    contact's normal force y_2c + y_2c+1 >= w_min, where D(kappa) = D_n +
-    kappa D_t is D_B^T V with the friction parts of the cone edges scaled by
-    kappa (`Condition3Problem.squeeze_block` with w* >= w_min): a pure
-    internal force inside the cones of friction kappa mu. (Without the bound
-    on y the programs near kappa* need multipliers 1e4 times others and the
-    simplex misjudges them.) Feasibility grows with kappa, so kappa* is
-    bisected with phase-1 programs, written with y scaled by 1 / w_min, from
-    kappa = 0 and the bracket [0, kappa_0], kappa_0 < 1 the largest ratio
-    |y_2c - y_2c+1| / (y_2c + y_2c+1) of Y, the squeeze program's witness
-    (every y > 0; kappa_0 itself is checked first). Returns (kappa, ok): kappa
-    the bracket's feasible end (1 when none is; kappa* to kappa_0 2**-FRAC_STEPS),
-    ok False when a program did not finish."""
+    """The reference of `kappa_cells` (the batch's margin before it was exact), and its
+    fallback: kappa* per planar cell, bisected with the phase-1 programs of `_phase1_rows`
+    (the rule of `forces.friction_margin`: some 0 <= y <= 1 with D(kappa) y = 0, D(kappa)
+    = D_n + kappa D_t, and every normal force y_2c + y_2c+1 >= w_min) from kappa = 0
+    and the bracket [0, kappa_0], kappa_0 the largest ratio |y_2c - y_2c+1| / (y_2c +
+    y_2c+1) of the squeeze witness Y (checked first). Returns (kappa, ok): the bracket's
+    feasible end (1 if none; to kappa_0 2**-FRAC_STEPS), ok False if a program did not finish."""
     N, rows, nv = D.shape
     nc = nv // 2
     A, b = _phase1_rows(rows, nv, w_min)
@@ -328,10 +319,11 @@ KAPPA_WEIGHT_FLOOR = 1e-3
 
 
 @njit(cache=True)
-def _refine(A, b, c, basis, x):
+def _refine(A, b, c, basis, x, val):
     """The basic solution of the final basis solved anew from A and b (Gaussian
     elimination with partial pivoting over the basic columns; rows left to artificials
-    are redundant), which the tableau's accumulated round-off otherwise spoils; returns c.x."""
+    are redundant), which the tableau's accumulated round-off otherwise spoils; returns
+    c.x (x and val as they were if the basis is singular)."""
     m, n = A.shape
     k = 0
     for j in basis:
@@ -354,7 +346,7 @@ def _refine(A, b, c, basis, x):
             if not used[i] and abs(M[i, q]) > best:
                 r, best = i, abs(M[i, q])
         if r < 0:
-            return np.inf  # singular: keep the tableau's solution
+            return val  # singular: keep the tableau's solution
         used[r] = True
         prow[q] = r
         for i in range(m):
@@ -442,27 +434,19 @@ def _fraction_program(G, H, w_min, kappa, weight, A, b, c):
 
 @njit(cache=True)
 def kappa_star(G, H, w_min):
-    """The least friction fraction kappa* of one planar grasp, exactly (to round-off),
-    for the feasibility rule of `forces.friction_margin_bisection`: kappa is feasible
-    when some multipliers 0 <= y <= 1 of the cone edges n +- kappa mu t have
-    D(kappa) y = 0 and every normal force y_a + y_b >= w_min. With f = y_a + y_b and
-    g = kappa (y_a - y_b) the edges' bilinear terms become linear: kappa is feasible iff
-    some (f, g) with G f + H g = 0 and w_min <= f <= 2 has |g_c| <= kappa h_c, h_c =
-    min(f_c, 2 - f_c) (y_a, y_b in [0, 1]), so kappa* = min over that polytope of
-    max_c |g_c| / h_c, a generalized linear-fractional program, solved by the
-    Dinkelbach-type iteration of Crouzeix, Ferland and Schaible (1985/86) for a max
-    of ratios: from a force with ratio kappa_k, minimize max_i (N_i - kappa_k D_i) /
-    D_i(x_k) (numerators +-g_c, denominators f_c and 2 - f_c, `_fraction_program`);
-    its optimum x_k+1 has the ratio kappa_k+1 <= kappa_k, and kappa_k = kappa* when
-    the optimum is 0. The denominators of the last iterate as weights make the steps
-    superlinear (with weights 1 they crawl where kappa* needs a normal force near
-    w_min). kappa = 0 is tried first, then the steps start at kappa = 1 (weights 1),
-    which also decides whether any kappa <= 1 is feasible.
-
-    G, H (rows, nc): D_B^T applied to each contact's normal and to its friction part
-    (the half sum and half difference of its two edge columns). Returns (kappa, y, status):
-    status 0 found (y the multipliers at kappa, edges n +- kappa mu t), 1 no force even
-    with kappa = 1 (kappa = 1, y = 0), 3 a program did not finish."""
+    """kappa* of one planar grasp exactly, for the rule of `friction_cells`. With f = y_a +
+    y_b and g = kappa (y_a - y_b) the edges' bilinear terms become linear: kappa is
+    feasible iff some (f, g) with G f + H g = 0, w_min <= f <= 2 has |g_c| <= kappa h_c,
+    h_c = min(f_c, 2 - f_c) (y in [0, 1]); kappa* = min over that polytope of max_c
+    |g_c| / h_c, a generalized linear-fractional program. Dinkelbach-type iteration
+    (Crouzeix, Ferland, Schaible): from a force x_k of ratio kappa_k, minimize max_i
+    (N_i - kappa_k D_i) / D_i(x_k) (numerators +-g_c, denominators f_c, 2 - f_c); the
+    optimum has ratio kappa_k+1 <= kappa_k, and kappa_k = kappa* when its value is 0.
+    The weights D_i(x_k) make the steps superlinear (with weights 1 they crawl where a
+    normal force nears w_min). kappa = 0 first, then steps from kappa = 1 (weights 1).
+    G, H (rows, nc): D_B^T of each contact's normal and friction part. Returns (kappa, y,
+    status): 0 found (y the multipliers of the edges n +- kappa mu t), 1 no force even at
+    kappa = 1, 3 a program did not finish or lost its accuracy."""
     rows, nc = G.shape
     nr, ncol = rows + 5 * nc, 8 * nc + 1
     A = np.zeros((nr, ncol))
@@ -480,12 +464,7 @@ def kappa_star(G, H, w_min):
         shift = _fraction_program(G, H, w_min, kappa, weight, A, b, c)
         st, val = simplex_basis(A, b, c, True, x, FEAS_RTOL, basis)
         if st == 0:
-            x0 = x.copy()
-            v = _refine(A, b, c, basis, x)
-            if v == np.inf:
-                x[:] = x0
-            else:
-                val = v
+            val = _refine(A, b, c, basis, x, val)
         if st == 0 and not _is_force(G, H, w_min, x):
             st = 3  # the tableau lost its accuracy
         if st != 0:
@@ -531,21 +510,6 @@ def kappa_star(G, H, w_min):
     return kappa, y, 0
 
 
-@njit(cache=True)
-def split_edges(D):
-    """D = D_B^T V (rows, 2 nc), two edge columns per planar contact -> (G, H): per contact
-    the normal part (half sum of its columns) and the friction part (half difference)."""
-    rows, nv = D.shape
-    nc = nv // 2
-    G = np.zeros((rows, nc))
-    H = np.zeros((rows, nc))
-    for i in range(rows):
-        for k in range(nc):
-            G[i, k] = 0.5 * (D[i, 2 * k] + D[i, 2 * k + 1])
-            H[i, k] = 0.5 * (D[i, 2 * k] - D[i, 2 * k + 1])
-    return G, H
-
-
 #: `kappa_certified`: kappa* - KAPPA_CERTIFY (1 + kappa*) must be infeasible
 KAPPA_CERTIFY = 1e-6
 
@@ -557,15 +521,14 @@ def kappa_certified(D, w_min):
     KAPPA_CERTIFY (1 + kappa*) infeasible. Returns (kappa, y, status): status as
     `kappa_star`, and 2 where the check fails (a step of the iteration stopped early:
     the caller bisects instead)."""
-    G, H = split_edges(D)
-    kappa, y, st = kappa_star(G, H, w_min)
+    Dn, Dt = _edge_parts(D)
+    kappa, y, st = kappa_star(np.ascontiguousarray(Dn[:, 0::2]), np.ascontiguousarray(Dt[:, 0::2]), w_min)
     if st != 0 or kappa == 0.0:
         return kappa, y, st
     below = kappa - KAPPA_CERTIFY * (1.0 + kappa)
     if below <= 0.0:
         below = 0.0
     A, b = _phase1_rows(D.shape[0], D.shape[1], w_min)
-    Dn, Dt = _edge_parts(D)
     ph = _phase1(A, b, Dn, Dt, below)
     if ph == 1:
         return kappa, y, 0
