@@ -277,8 +277,8 @@ def test_the_fast_path_refuses_what_the_limits_table_refuses(grasp, paths, value
 
 def test_exact_batch_margin_equals_its_bisection(rng):
     """The batch's exact kappa* (simplex.kappa_cells) against its bisection
-    (batch.friction_margin_bisection, 2**-14 from above) on perturbed Table I (c), (d) and chain cells."""
-    for name in ("fig3c", "fig3d", "chain3"):
+    (batch.friction_margin_bisection, 2**-14 from above) on perturbed Table I (c), chain and disc cells."""
+    for name in ("fig3c", "chain3", "disc3"):
         grasps = []
         for c in perturbed(rng, yaml.safe_load((GRASPS / f"{name}.yaml").read_text()), 60):
             try:
