@@ -193,3 +193,25 @@ def run_on_cluster(tasks: list, fn, *, client=None, scheduler=None, workers=None
         return go(client)
     with dask_client(scheduler, workers) as cl:
         return go(cl)
+
+
+def run_in_process(tasks: list, fn, *, timeout=None, progress=None, on_result=None, label="cells") -> tuple[bool, int]:
+    """`run_on_cluster`'s contract without a cluster: every task in the calling process on
+    Dask's synchronous scheduler, one after another, for work smaller than the start-up
+    of a local cluster (`grids.maps.scheduler_for`). A timeout is judged after the task
+    (as `run_guarded` does). Returns (interrupted, 1)."""
+    from dask.local import get_sync  # the synchronous scheduler itself: no `distributed` to import
+
+    bar = Progress(len(tasks), label, progress)
+    interrupted = False
+    try:
+        for k, task in enumerate(tasks):
+            res = get_sync({"task": (run_guarded, fn, task, timeout)}, "task")
+            bar.step(not res.ok)
+            if on_result is not None:
+                on_result(k, res)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        bar.close()
+    return interrupted, 1

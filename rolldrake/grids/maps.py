@@ -51,6 +51,17 @@ from rolldrake.inputs.safe_yaml import load_yaml
 RESULT_COLUMNS = ("I_M", "I_I", "I_IO", "condition_1", "condition_2", "condition_3", "margin", "error")
 #: cells per Dask task (fixed, so that results never depend on the number of workers)
 CHUNK = 4096
+#: maps of at most this many cells run in the calling process (`scheduler_for`): below it
+#: starting a local cluster and its workers costs more than the cells (docs/performance.md)
+IN_PROCESS_CELLS = 8192
+
+
+def scheduler_for(cells: int, scheduler=None, workers=None, client=None) -> str:
+    """'synchronous' (the calling process, Dask's synchronous scheduler) for a map of at
+    most IN_PROCESS_CELLS cells when no cluster is asked for (no client, --scheduler or
+    --workers); 'distributed' otherwise."""
+    asked = client is not None or scheduler or workers is not None
+    return "synchronous" if not asked and cells <= IN_PROCESS_CELLS else "distributed"
 
 
 @dataclass
@@ -288,7 +299,7 @@ def run_map(
     """Analyse every cell of a map spec (a MapSpec, or a path to one) on Dask.
     `client`: an existing distributed.Client; else `scheduler` or a local cluster.
     `on_chunk(df)` gets each finished chunk's rows (in completion order)."""
-    from rolldrake.grids.cluster import run_on_cluster
+    from rolldrake.grids.cluster import run_in_process, run_on_cluster
 
     if not isinstance(spec, MapSpec):
         spec = load_map_spec(spec)
@@ -307,16 +318,14 @@ def run_map(
         if on_chunk is not None:
             on_chunk(table_of(spec, [(t["start"], chunks[k])]))
 
-    interrupted, nw = run_on_cluster(
-        tasks,
-        _chunk_task,
-        client=client,
-        scheduler=scheduler,
-        workers=workers,
-        progress=progress,
-        on_result=take,
-        label=f"chunks of {chunk} cells",
-    )
+    label = f"chunks of {chunk} cells"
+    if scheduler_for(spec.size, scheduler, workers, client) == "synchronous":
+        interrupted, nw = run_in_process(tasks, _chunk_task, progress=progress, on_result=take, label=label)
+    else:
+        interrupted, nw = run_on_cluster(
+            tasks, _chunk_task, client=client, scheduler=scheduler, workers=workers, progress=progress,
+            on_result=take, label=label,
+        )  # fmt: skip
     done = [(t["start"], c) for t, c in zip(tasks, chunks) if c is not None]
     return MapRun(table_of(spec, done), spec, interrupted, time.perf_counter() - t0, nw)
 
