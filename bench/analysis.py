@@ -3,11 +3,16 @@
 dimensions, Conditions 1-3 with margin) for the Table I (c) grasp and for
 chains of m discs held by two fingers each.
 
-Run by hand:  python bench/analysis.py [--repeat N] [--large M ...]
+Run by hand:  python bench/analysis.py [--repeat N] [--large M ...] [--margin-only] [--record]
 Reports cold (first analysis of a grasp shape: the MathematicalProgram is
 built) and warm (same shape again: coefficients updated) medians, then large
 chains (default m = 100, 200, 400, 1000; one run each, `--large-repeat` for a
 median): their times, the fitted exponent t ~ m^p and the 1000-disc time.
+First, side by side (interleaved rounds, medians and their ratio): `analyze` with the
+exact friction margin (`forces.friction_margin`) and with the bisection it replaced
+(`forces.friction_margin_bisection`), on Table I (c) (margin 1) and on a Table I (c)
+cell that needs friction; `--record` writes that table to docs/data/speed.json
+(rendered by scripts/gen_docs.py), with the machine's load.
 """
 
 from __future__ import annotations
@@ -40,6 +45,52 @@ def median_time(fn, repeat: int, cold: bool) -> float:
     return statistics.median(times)
 
 
+def margin_side_by_side(repeat: int) -> list[list[str]]:
+    """Rows [grasp, margin, exact ms, bisection ms, ratio] for `analyze` with either margin."""
+    import os
+
+    from rolldrake.analysis import forces
+
+    d = rolldrake.load_grasp(ROOT / "models" / "grasps" / "fig3c.yaml")
+    raw = __import__("yaml").safe_load((ROOT / "models" / "grasps" / "fig3c.yaml").read_text())
+    # fingers 1, 2, 4 at 300, 100, -80 deg: the squeeze needs friction (margin 0.647)
+    for j, a in ((0, 300.0), (1, 100.0), (3, -80.0)):
+        raw["finger_contacts"][j]["angle_deg"] = a
+    cases = [("Table I (c)", d), ("Table I (c), fingers at 300/100/45/-80°", grasp_from_dict(raw, "fig3c-moved"))]
+    exact, bisection = forces.friction_margin, forces.friction_margin_bisection
+    rows = []
+    for name, g in cases:
+        times = {"exact": [], "bisection": []}
+        for fn in (exact, bisection):
+            forces.friction_margin = fn
+            rolldrake.analyze(g)
+        for _ in range(repeat):
+            for key, fn in (("exact", exact), ("bisection", bisection)):
+                forces.friction_margin = fn
+                t0 = time.perf_counter()
+                rolldrake.analyze(g)
+                times[key].append(time.perf_counter() - t0)
+        forces.friction_margin = exact
+        margin = rolldrake.analyze(g).to_dict()["margin"]
+        te, tb = statistics.median(times["exact"]), statistics.median(times["bisection"])
+        rows.append([name, f"{margin:.4f}", f"{te * 1e3:.3f} ms", f"{tb * 1e3:.3f} ms", f"**{tb / te:.2f}×**"])
+    load = " / ".join(f"{x:.1f}" for x in os.getloadavg())
+    print(f"\nanalyze, exact margin against the bisection, side by side ({repeat} rounds; load {load}):")
+    for r in rows:
+        print("  " + " | ".join(r))
+    return rows, load
+
+
+def record(name: str, table: dict) -> None:
+    """Put one table into docs/data/speed.json (scripts/gen_docs.py renders it)."""
+    import json
+
+    path = ROOT / "docs" / "data" / "speed.json"
+    data = json.loads(path.read_text()) if path.exists() else {}
+    data[name] = table
+    path.write_text(json.dumps(data, indent=1, ensure_ascii=False) + "\n")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=300)
@@ -47,7 +98,25 @@ def main():
         "--large", type=int, nargs="*", default=[100, 200, 400, 1000], help="disc counts of the large chains"
     )
     ap.add_argument("--large-repeat", type=int, default=1)
+    ap.add_argument("--margin-only", action="store_true", help="only the exact-against-bisection table")
+    ap.add_argument("--record", action="store_true", help="write that table to docs/data/speed.json")
     args = ap.parse_args()
+    rows, load = margin_side_by_side(args.repeat)
+    if args.record:
+        import datetime
+
+        record(
+            "analysis",
+            {
+                "date": datetime.date.today().isoformat(),
+                "measured_with": f"python bench/analysis.py --margin-only --repeat {args.repeat} --record",
+                "load": load,
+                "columns": ["grasp", "margin", "analyze, exact κ*", "analyze, bisection", "ratio"],
+                "rows": rows,
+            },
+        )
+    if args.margin_only:
+        return
     cases = [("Table I (c)", rolldrake.load_grasp(ROOT / "models" / "grasps" / "fig3c.yaml"))]
     for m in (5, 10, 20, 50):
         cases.append((f"chain m={m}", grasp_from_dict(chain_grasp_dict(m), source=f"chain{m}")))

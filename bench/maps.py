@@ -9,7 +9,12 @@ Run by hand:  python bench/maps.py [--cells 100000] [--repeat 3]
 2. the same map on warm clusters (started, workers imported and compiled)
    of 1 and 2 workers, interleaved, medians: throughput without start-up and
    the speed-up of two workers over one.
-Prints the machine's load (uptime) before and after: it is shared.
+3. side by side (interleaved): a small map (--small cells) from the command line in the
+   calling process (`maps.scheduler_for`: Dask's synchronous scheduler) and on a local
+   cluster of 2 workers (`--workers 2`), and one batch of cells with the exact friction
+   margin against the bisection (`batch.friction_margin_bisection`);
+Prints the machine's load (uptime) before and after: it is shared. `--record` writes the
+numbers to docs/data/speed.json (rendered by scripts/gen_docs.py).
 """
 
 from __future__ import annotations
@@ -45,11 +50,86 @@ def load() -> str:
     return os.getloadavg().__repr__()
 
 
+def side_by_side(args) -> list[list[str]]:
+    """Rows [what, new, old, ratio]: the small map in process / on 2 workers (command line,
+    medians of --repeat interleaved runs) and the batch's exact / bisected margin."""
+    import copy
+
+    import numpy as np
+
+    from rolldrake.analysis.batch import analyze_batch, batch_from_grasps, friction_margin_bisection
+    from rolldrake.analysis.grasp import GraspError, grasp_from_dict
+
+    tmp = Path(tempfile.mkdtemp())
+    spec_path = tmp / "small.yaml"
+    spec_path.write_text(yaml.safe_dump(spec_for(args.small), sort_keys=False))
+    walls = {"": [], "--workers 2": []}
+    for _ in range(args.repeat):
+        for opt in walls:
+            t0 = time.perf_counter()
+            cmd = [sys.executable, "-m", "rolldrake", "map", str(spec_path), "--out", str(tmp / "o"), "--no-plot"]
+            out = subprocess.run(cmd + opt.split(), capture_output=True, text=True)
+            walls[opt].append(time.perf_counter() - t0)
+            assert out.returncode == 0, out.stderr
+    cells = out.stdout.split()[0].split("/")[1]
+    a, b = statistics.median(walls[""]), statistics.median(walls["--workers 2"])
+    rows = [[f"`rolldrake map`, {cells} cells: in process / local cluster of 2", f"{a:.1f} s", f"{b:.1f} s",
+             f"**{b / a:.2f}×**"]]  # fmt: skip
+    rng = np.random.default_rng(1)
+    base = yaml.safe_load((ROOT / "models" / "grasps" / "fig3c.yaml").read_text())
+    grasps = []
+    for _ in range(2000):
+        d = copy.deepcopy(base)
+        d["friction"] = float(rng.uniform(0.05, 1.0))
+        for f in d["finger_contacts"]:
+            f["angle_deg"] = float(rng.uniform(0, 360)) if rng.random() < 0.6 else f["angle_deg"]
+        try:
+            grasps.append(grasp_from_dict(d, "bench"))
+        except GraspError:
+            pass
+    batch = batch_from_grasps(grasps)
+    analyze_batch(batch), analyze_batch(batch, margin=friction_margin_bisection)
+    times = {"exact": [], "bisection": []}
+    for _ in range(args.repeat):
+        for key, fn in (("exact", None), ("bisection", friction_margin_bisection)):
+            t0 = time.perf_counter()
+            analyze_batch(batch, margin=fn)
+            times[key].append(time.perf_counter() - t0)
+    te, tb = statistics.median(times["exact"]), statistics.median(times["bisection"])
+    rows.append([f"batch of {batch.N} random Table I (c) cells: exact κ* / bisection", f"{te:.2f} s", f"{tb:.2f} s",
+                 f"**{tb / te:.2f}×**"])  # fmt: skip
+    for r in rows:
+        print("  " + " | ".join(r))
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--cells", type=int, default=100_000)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--small", type=int, default=100, help="cells of the small map")
+    ap.add_argument("--skip-large", action="store_true", help="only the side-by-side part (3.)")
+    ap.add_argument("--record", action="store_true", help="write the numbers to docs/data/speed.json")
     args = ap.parse_args()
+    rows = side_by_side(args)
+    if args.record:
+        import datetime
+
+        sys.path.insert(0, str(ROOT / "bench"))
+        from analysis import record
+
+        record(
+            "maps",
+            {
+                "date": datetime.date.today().isoformat(),
+                "measured_with": "python bench/maps.py " + " ".join(sys.argv[1:]),
+                "load": load(),
+                "columns": ["what", "this change", "before / other", "ratio"],
+                "rows": rows,
+            },
+        )
+    if args.skip_large:
+        return
     from distributed import Client, LocalCluster
 
     from rolldrake.grids.maps import load_map_spec, run_map

@@ -390,16 +390,16 @@ def _fraction_program(G, H, w_min, kappa, weight, A, b, c):
     force, eq. 13: f_c the normal force of contact c, g_c its friction force in units of
     mu), w_min <= f_c <= 2 and, per contact, the pieces |g_c| - kappa f_c <= t d_c and
     |g_c| - kappa (2 - f_c) <= t e_c with weights weight = (d, e) (the denominators at
-    the last iterate). Written for `simplex` (x >= 0) with f = w_min + p, g = g+ - g-,
-    t = t' - shift and a slack per inequality: columns p, g+, g-, the slacks of f <= 2,
-    the 4 slacks of the pieces, t'. Returns shift."""
+    the last iterate). Written for `simplex` (x >= 0) with f = w_min + p, g = g+ - g-
+    (|g| as g+ + g-), t = t' - shift and a slack per inequality: columns p, g+, g-, the
+    slacks of f <= 2, the 2 slacks of the pieces, t'. Returns shift."""
     rows, nc = G.shape
     A[:, :] = 0.0
     big = 0.0
     for q in range(2 * nc):
         big = max(big, weight[q])
     shift = 2.0 * kappa / big + 1.0  # t >= (|g| - kappa D_i) / weight_i >= -2 kappa / max(weight)
-    tcol = 8 * nc
+    tcol = 6 * nc
     for i in range(rows):
         acc = 0.0
         for k in range(nc):
@@ -413,15 +413,14 @@ def _fraction_program(G, H, w_min, kappa, weight, A, b, c):
         A[r, k] = 1.0
         A[r, 3 * nc + k] = 1.0
         b[r] = 2.0 - w_min
-        for q in range(4):
-            r = rows + nc + 4 * k + q
-            s = 1.0 if q % 2 == 0 else -1.0  # +g or -g
-            wq = weight[k] if q < 2 else weight[nc + k]
-            A[r, nc + k] = s
-            A[r, 2 * nc + k] = -s
-            A[r, 4 * nc + 4 * k + q] = 1.0
+        for q in range(2):  # g+ + g- >= |g| stands for both signs of g
+            r = rows + nc + 2 * k + q
+            wq = weight[k] if q == 0 else weight[nc + k]
+            A[r, nc + k] = 1.0
+            A[r, 2 * nc + k] = 1.0
+            A[r, 4 * nc + 2 * k + q] = 1.0
             A[r, tcol] = -wq
-            if q < 2:  # |g| - kappa f <= t d
+            if q == 0:  # |g| - kappa f <= t d
                 A[r, k] = -kappa
                 b[r] = kappa * w_min - wq * shift
             else:  # |g| - kappa (2 - f) <= t e
@@ -448,7 +447,7 @@ def kappa_star(G, H, w_min):
     status): 0 found (y the multipliers of the edges n +- kappa mu t), 1 no force even at
     kappa = 1, 3 a program did not finish or lost its accuracy."""
     rows, nc = G.shape
-    nr, ncol = rows + 5 * nc, 8 * nc + 1
+    nr, ncol = rows + 3 * nc, 6 * nc + 1
     A = np.zeros((nr, ncol))
     b = np.zeros(nr)
     c = np.zeros(ncol)
