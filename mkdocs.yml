@@ -113,4 +113,5 @@ nav:
       - decisions/input-limits.md
       - decisions/workspace-check.md
       - decisions/zeta-sensing.md
+      - decisions/small-maps-in-process.md
   - Performance: performance.md

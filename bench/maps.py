@@ -108,10 +108,13 @@ def main():
     ap.add_argument("--cells", type=int, default=100_000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--small", type=int, default=100, help="cells of the small map")
+    ap.add_argument("--alt-chunk", type=int, default=1024, help="cells per task to compare with maps.CHUNK")
     ap.add_argument("--skip-large", action="store_true", help="only the side-by-side part (3.)")
     ap.add_argument("--record", action="store_true", help="write the numbers to docs/data/speed.json")
     args = ap.parse_args()
     rows = side_by_side(args)
+    if not args.skip_large:
+        rows += large(args)
     if args.record:
         import datetime
 
@@ -128,8 +131,11 @@ def main():
                 "rows": rows,
             },
         )
-    if args.skip_large:
-        return
+
+
+def large(args) -> list[list[str]]:
+    """Parts 1 and 2 (module docstring); rows for the record: the warm clusters' speed-up,
+    at the default chunk and at --alt-chunk cells per task."""
     from distributed import Client, LocalCluster
 
     from rolldrake.grids.maps import load_map_spec, run_map
@@ -165,12 +171,22 @@ def main():
     warm.axes[2].values = warm.axes[2].values[:1]
     for cl in clients.values():
         run_map(warm, client=cl, progress=False)  # imports and numba caches loaded in every worker
-    times = {1: [], 2: []}
+    from rolldrake.grids.maps import CHUNK
+
+    times = {1: [], 2: [], "1alt": [], "2alt": []}
     for _ in range(args.repeat):
         for n in (1, 2):
-            run = run_map(spec, client=clients[n], progress=False)
-            times[n].append(run.wall)
+            times[n].append(run_map(spec, client=clients[n], progress=False).wall)
+            times[f"{n}alt"].append(run_map(spec, client=clients[n], progress=False, chunk=args.alt_chunk).wall)
     t1, t2 = statistics.median(times[1]), statistics.median(times[2])
+    a1, a2 = statistics.median(times["1alt"]), statistics.median(times["2alt"])
+    rows = [
+        [f"warm clusters, {spec.size} cells, {CHUNK} a task: 2 workers / 1", f"{t2:.1f} s", f"{t1:.1f} s",
+         f"**{t1 / t2:.2f}×**"],
+        [f"warm clusters, {spec.size} cells, {args.alt_chunk} a task: 2 workers / 1", f"{a2:.1f} s", f"{a1:.1f} s",
+         f"**{a1 / a2:.2f}×**"],
+    ]  # fmt: skip
+    print(f"chunks of {args.alt_chunk}: 1 worker {a1:.2f} s, 2 workers {a2:.2f} s, speed-up {a1 / a2:.2f}x")
     for n, t in ((1, t1), (2, t2)):
         print(
             f"warm cluster, {n} worker{'s' if n > 1 else ''}: median {t:.2f} s "
@@ -183,6 +199,7 @@ def main():
     for c in clusters.values():
         c.close()
     print(f"load average after: {load()}")
+    return rows
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ Written from committed run outputs, when they are there:
 - validation.md, validation_summary.md: from docs/data/validation.json (what `rolldrake validate` writes);
 - grasp_table.md: docs/data/grasp_table.md (the stdout of scripts/grasp_table.py), copied;
 - perf_*.md: the tables of the performance log, docs/data/performance.json;
+- speed_*.md: the side-by-side tables of docs/data/speed.json (bench/*.py --record);
 - experiment_table.md: from the summary.json of three `rolldrake experiment` runs in docs/data/runs/;
 - small_objects*.md: docs/data/small_objects.json (scripts/small_objects.py);
 - mutations.md: docs/data/mutations.json (scripts/mutation_table.py).
@@ -305,6 +306,17 @@ def performance_markdown(table: dict) -> str:
     return "\n".join(rows) + f"\n\n*Measured {table['date']} with `{table['measured_with']}`.*\n"
 
 
+def speed_markdown(table: dict) -> str:
+    """One side-by-side table of docs/data/speed.json (bench/analysis.py, bench/maps.py with
+    --record: date, measured_with, load, columns, rows), with the load it was measured under."""
+    rows = ["| " + " | ".join(table["columns"]) + " |", "|" + " --- |" * len(table["columns"])]
+    rows += ["| " + " | ".join(r) + " |" for r in table["rows"]]
+    return (
+        "\n".join(rows) + f"\n\n*Measured {table['date']} with `{table['measured_with']}`, side by side in one run; "
+        f"load average {table['load']} on the shared 2-core machine.*\n"
+    )
+
+
 EXPERIMENT_RUNS = (
     ("eq. 28, point", "experiment_point"),
     ("eq. 28, hydroelastic", "experiment_hydroelastic"),
@@ -499,6 +511,9 @@ def generate(out: Path, runs: Path | None = None) -> list[Path]:
     if (DATA / "performance.json").exists():
         for name, table in json.loads((DATA / "performance.json").read_text()).items():
             pages[f"perf_{name}.md"] = performance_markdown(table)
+    if (DATA / "speed.json").exists():
+        for name, table in json.loads((DATA / "speed.json").read_text()).items():
+            pages[f"speed_{name}.md"] = speed_markdown(table)
     if all((DATA / "runs" / name / "summary.json").exists() for _, name in EXPERIMENT_RUNS):
         pages["experiment_table.md"] = experiment_markdown(DATA / "runs")
     if (DATA / "small_objects.json").exists():

@@ -291,3 +291,37 @@ def test_exact_batch_margin_equals_its_bisection(rng):
         d = exact.margin[both] - bisect.margin[both]  # margin = 1 - kappa: the bisection's kappa is from above
         assert np.all(d >= -2e-6) and np.all(d <= 2.0**-14 + 2e-6), (name, d.min(), d.max())
         assert np.count_nonzero((exact.margin > 0) & (exact.margin < 1)) >= 5, name
+
+
+def test_small_maps_run_in_process_with_the_same_rows():
+    """A map of at most IN_PROCESS_CELLS cells and no cluster asked for runs in the calling
+    process (Dask's synchronous scheduler): no workers are started, and its rows are
+    those of the cells analysed directly; asking for workers, a scheduler or a client
+    keeps the cluster."""
+    from rolldrake.grids.maps import IN_PROCESS_CELLS, run_map, scheduler_for
+
+    assert scheduler_for(IN_PROCESS_CELLS) == "synchronous"
+    assert scheduler_for(IN_PROCESS_CELLS + 1) == "distributed"
+    assert scheduler_for(10, workers=2) == scheduler_for(10, scheduler="tcp://x:1") == "distributed"
+    spec = map_spec_from_dict(
+        {
+            "grasp": str(GRASPS / "fig3c.yaml"),
+            "vary": {
+                "friction": {"from": 0.1, "to": 1.0, "steps": 4},
+                "finger_contacts[0].angle_deg": {"values": [200, 225, 250]},
+            },
+        }
+    )
+    run = run_map(spec, progress=False)
+    assert run.workers == 1 and not run.interrupted and len(run.table) == 12
+    want = analyze_cells(spec.base, spec.set_paths(), spec.set_values(), spec.grasp)
+    for k, row in enumerate(want):
+        for c in COLUMNS:
+            got = run.table[c].iloc[k]
+            assert (
+                (row[c] is None and got is __import__("pandas").NA)
+                or got == row[c]
+                or (
+                    isinstance(row[c], float) and abs(got - row[c]) < 1e-12  # the CSV table's float of the same value
+                )
+            ), (k, c, got, row[c])
