@@ -49,8 +49,10 @@ from rolldrake.inputs.limits import (
 from rolldrake.inputs.safe_yaml import load_yaml
 
 RESULT_COLUMNS = ("I_M", "I_I", "I_IO", "condition_1", "condition_2", "condition_3", "margin", "error")
-#: cells per Dask task (fixed, so that results never depend on the number of workers)
-CHUNK = 4096
+#: cells per Dask task (fixed, so that results never depend on the number of workers); 1024,
+#: not 4096: two workers then share the tasks evenly (30,250 cells on warm clusters: 1.88x
+#: one worker's speed at 1024 cells a task, 1.25x at 4096, docs/performance.md)
+CHUNK = 1024
 #: maps of at most this many cells run in the calling process (`scheduler_for`): below it
 #: starting a local cluster and its workers costs more than the cells (docs/performance.md)
 IN_PROCESS_CELLS = 8192
