@@ -21,12 +21,11 @@ from rolldrake.grids.spec import SpecError
 COLUMNS = ("I_M", "I_I", "I_IO", "condition_1", "condition_2", "condition_3", "margin", "error")
 
 
-#: The margin's tolerance. analyze (forces.friction_margin) brackets kappa* = 1 - margin
-#: with 3 rounds of 15 grid points, so its kappa* is only accurate to 16**-3 = 1/4096, and
-#: from above (it reports the bracket's feasible end or its witness' ratio, never less than
-#: the least feasible kappa); the batch bisects the same feasibility rule to 2**-14 from
-#: above (simplex.FRAC_STEPS). Hence batch - analyze lies in [-2**-14, 1/4096] (plus
-#: round-off), not symmetrically.
+#: The margin's tolerance. Both analyze and the batch compute kappa* = 1 - margin exactly
+#: (simplex.kappa_certified, to 1e-6) and agree to round-off; a cell whose exactness check
+#: fails is bisected instead, from above: by analyze (forces.friction_margin_bisection) to
+#: 16**-3 = 1/4096, by the batch (simplex.FRAC_STEPS) to 2**-14. Hence batch - analyze lies
+#: in [-2**-14, 1/4096] (plus round-off), not symmetrically.
 MARGIN_BELOW, MARGIN_ABOVE = 2.0**-14 + 2e-6, 16.0**-3 + 2e-6
 
 
