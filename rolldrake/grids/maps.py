@@ -58,12 +58,12 @@ CHUNK = 1024
 IN_PROCESS_CELLS = 8192
 
 
-def scheduler_for(cells: int, scheduler=None, workers=None, client=None) -> str:
-    """'synchronous' (the calling process, Dask's synchronous scheduler) for a map of at
-    most IN_PROCESS_CELLS cells when no cluster is asked for (no client, --scheduler or
-    --workers); 'distributed' otherwise."""
+def scheduler_for(cells: int, scheduler=None, workers=None, client=None, limit: int = IN_PROCESS_CELLS) -> str:
+    """'synchronous' (the calling process, Dask's synchronous scheduler) for at most `limit`
+    cells (a map's IN_PROCESS_CELLS, a sweep's sweeps.IN_PROCESS_RUNS) when no cluster is
+    asked for (no client, --scheduler or --workers); 'distributed' otherwise."""
     asked = client is not None or scheduler or workers is not None
-    return "synchronous" if not asked and cells <= IN_PROCESS_CELLS else "distributed"
+    return "synchronous" if not asked and cells <= limit else "distributed"
 
 
 @dataclass

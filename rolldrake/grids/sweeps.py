@@ -304,6 +304,11 @@ class SweepRun:
     workers: int
 
 
+#: a sweep of this many runs (one: it cannot use a second worker) runs in the calling process
+#: (`maps.scheduler_for`); the runs' timeouts hold there too (`tracking_cell` honours the deadline)
+IN_PROCESS_RUNS = 1
+
+
 def run_sweep(
     cells: list[dict],
     cell_fn,
@@ -323,7 +328,8 @@ def run_sweep(
     after every cell, so that Ctrl-C or a crash leaves a readable CSV."""
     import pandas as pd
 
-    from rolldrake.grids.cluster import run_on_cluster
+    from rolldrake.grids.cluster import run_in_process, run_on_cluster
+    from rolldrake.grids.maps import scheduler_for
 
     t0 = time.perf_counter()
     rows: list = [None] * len(cells)
@@ -346,17 +352,15 @@ def run_sweep(
         if csv_path is not None:
             write_csv_atomic(table(), csv_path)
 
-    interrupted, nw = run_on_cluster(
-        cells,
-        cell_fn,
-        client=client,
-        scheduler=scheduler,
-        workers=workers,
-        timeout=timeout,
-        progress=progress,
-        on_result=take,
-        label="runs",
-    )
+    if scheduler_for(len(cells), scheduler, workers, client, limit=IN_PROCESS_RUNS) == "synchronous":
+        interrupted, nw = run_in_process(
+            cells, cell_fn, timeout=timeout, progress=progress, on_result=take, label="runs"
+        )  # fmt: skip
+    else:
+        interrupted, nw = run_on_cluster(
+            cells, cell_fn, client=client, scheduler=scheduler, workers=workers, timeout=timeout,
+            progress=progress, on_result=take, label="runs",
+        )  # fmt: skip
     return SweepRun(table(), interrupted, time.perf_counter() - t0, nw)
 
 
