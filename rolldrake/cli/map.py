@@ -12,7 +12,8 @@ def add_cluster_arguments(p) -> None:
     p.add_argument(
         "--scheduler",
         metavar="ADDRESS",
-        help="a running Dask scheduler, e.g. tcp://HOST:8786 (default: a local cluster)",
+        help="a running Dask scheduler, e.g. tcp://HOST:8786 (default: a local cluster; "
+        "maps of at most 8192 cells and sweeps of one run: the calling process)",
     )
     p.add_argument(
         "--workers", type=int, metavar="N", help="worker processes of the local cluster (default: one per core)"
