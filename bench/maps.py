@@ -47,7 +47,7 @@ def spec_for(cells: int) -> dict:
 
 
 def load() -> str:
-    return os.getloadavg().__repr__()
+    return " / ".join(f"{x:.1f}" for x in os.getloadavg())
 
 
 def side_by_side(args) -> list[list[str]]:
@@ -110,6 +110,7 @@ def main():
     ap.add_argument("--small", type=int, default=100, help="cells of the small map")
     ap.add_argument("--alt-chunk", type=int, default=1024, help="cells per task to compare with maps.CHUNK")
     ap.add_argument("--skip-large", action="store_true", help="only the side-by-side part (3.)")
+    ap.add_argument("--skip-cli", action="store_true", help="no part 1 (the command on the large map)")
     ap.add_argument("--record", action="store_true", help="write the numbers to docs/data/speed.json")
     args = ap.parse_args()
     rows = side_by_side(args)
@@ -148,7 +149,7 @@ def large(args) -> list[list[str]]:
     print(f"map: Table I (c), {spec.size} cells ({' x '.join(map(str, spec.shape))})")
 
     walls = []
-    for _ in range(args.repeat):
+    for _ in range(0 if args.skip_cli else args.repeat):
         t0 = time.perf_counter()
         out = subprocess.run(
             [sys.executable, "-m", "rolldrake", "map", str(spec_path), "--out", str(tmp / "out"), "--no-plot"],
@@ -157,7 +158,7 @@ def large(args) -> list[list[str]]:
         )
         walls.append(time.perf_counter() - t0)
         assert out.returncode == 0, out.stderr
-    w = statistics.median(walls)
+    w = statistics.median(walls) if walls else float("nan")
     print(
         f"rolldrake map (2 workers, start-up and writing map.csv included): median {w:.1f} s "
         f"(runs {', '.join(f'{x:.1f}' for x in walls)}), {spec.size / w:,.0f} cells/s"
