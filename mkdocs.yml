@@ -118,4 +118,5 @@ nav:
       - decisions/workspace-check.md
       - decisions/zeta-sensing.md
       - decisions/published-numbers.md
+      - decisions/small-maps-in-process.md
   - Performance: performance.md

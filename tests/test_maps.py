@@ -7,7 +7,13 @@ import pytest
 import yaml
 from conftest import GRASPS, ROOT, random_grasp_dict
 
-from rolldrake.analysis.batch import analyze_batch, batch_from_grasps, batch_rows, reference_row
+from rolldrake.analysis.batch import (
+    analyze_batch,
+    batch_from_grasps,
+    batch_rows,
+    friction_margin_bisection,
+    reference_row,
+)
 from rolldrake.analysis.grasp import GraspError, grasp_from_dict
 from rolldrake.grids.maps import analyze_cells, load_map_spec, map_spec_from_dict
 from rolldrake.grids.spec import SpecError
@@ -15,12 +21,11 @@ from rolldrake.grids.spec import SpecError
 COLUMNS = ("I_M", "I_I", "I_IO", "condition_1", "condition_2", "condition_3", "margin", "error")
 
 
-#: The margin's tolerance. analyze (forces.friction_margin) brackets kappa* = 1 - margin
-#: with 3 rounds of 15 grid points, so its kappa* is only accurate to 16**-3 = 1/4096, and
-#: from above (it reports the bracket's feasible end or its witness' ratio, never less than
-#: the least feasible kappa); the batch bisects the same feasibility rule to 2**-14 from
-#: above (simplex.FRAC_STEPS). Hence batch - analyze lies in [-2**-14, 1/4096] (plus
-#: round-off), not symmetrically.
+#: The margin's tolerance. Both analyze and the batch compute kappa* = 1 - margin exactly
+#: (simplex.kappa_certified, to 1e-6) and agree to round-off; a cell whose exactness check
+#: fails is bisected instead, from above: by analyze (forces.friction_margin_bisection) to
+#: 16**-3 = 1/4096, by the batch (simplex.FRAC_STEPS) to 2**-14. Hence batch - analyze lies
+#: in [-2**-14, 1/4096] (plus round-off), not symmetrically.
 MARGIN_BELOW, MARGIN_ABOVE = 2.0**-14 + 2e-6, 16.0**-3 + 2e-6
 
 
@@ -267,3 +272,55 @@ def test_the_fast_path_refuses_what_the_limits_table_refuses(grasp, paths, value
     rows = analyze_cells(base, paths, np.array([[value]]), grasp)
     assert message in rows[0]["error"], rows[0]
     assert rows[0]["condition_3"] is None
+
+
+def test_exact_batch_margin_equals_its_bisection(rng):
+    """The batch's exact kappa* (simplex.kappa_cells) against its bisection
+    (batch.friction_margin_bisection, 2**-14 from above) on perturbed Table I (c), chain and disc cells."""
+    for name in ("fig3c", "chain3", "disc3"):
+        grasps = []
+        for c in perturbed(rng, yaml.safe_load((GRASPS / f"{name}.yaml").read_text()), 60):
+            try:
+                grasps.append(grasp_from_dict(c, name))
+            except GraspError:
+                pass
+        b = batch_from_grasps(grasps)
+        exact, bisect = analyze_batch(b), analyze_batch(b, margin=friction_margin_bisection)
+        both = np.isfinite(exact.margin) & np.isfinite(bisect.margin)
+        d = exact.margin[both] - bisect.margin[both]  # margin = 1 - kappa: the bisection's kappa is from above
+        assert np.all(d >= -2e-6) and np.all(d <= 2.0**-14 + 2e-6), (name, d.min(), d.max())
+        assert np.count_nonzero((exact.margin > 0) & (exact.margin < 1)) >= 5, name
+
+
+def test_small_maps_run_in_process_with_the_same_rows():
+    """A map of at most IN_PROCESS_CELLS cells and no cluster asked for runs in the calling
+    process (Dask's synchronous scheduler): no workers are started, and its rows are
+    those of the cells analysed directly; asking for workers, a scheduler or a client
+    keeps the cluster."""
+    from rolldrake.grids.maps import IN_PROCESS_CELLS, run_map, scheduler_for
+
+    assert scheduler_for(IN_PROCESS_CELLS) == "synchronous"
+    assert scheduler_for(IN_PROCESS_CELLS + 1) == "distributed"
+    assert scheduler_for(10, workers=2) == scheduler_for(10, scheduler="tcp://x:1") == "distributed"
+    spec = map_spec_from_dict(
+        {
+            "grasp": str(GRASPS / "fig3c.yaml"),
+            "vary": {
+                "friction": {"from": 0.1, "to": 1.0, "steps": 4},
+                "finger_contacts[0].angle_deg": {"values": [200, 225, 250]},
+            },
+        }
+    )
+    run = run_map(spec, progress=False)
+    assert run.workers == 1 and not run.interrupted and len(run.table) == 12
+    want = analyze_cells(spec.base, spec.set_paths(), spec.set_values(), spec.grasp)
+    for k, row in enumerate(want):
+        for c in COLUMNS:
+            got = run.table[c].iloc[k]
+            assert (
+                (row[c] is None and got is __import__("pandas").NA)
+                or got == row[c]
+                or (
+                    isinstance(row[c], float) and abs(got - row[c]) < 1e-12  # the CSV table's float of the same value
+                )
+            ), (k, c, got, row[c])

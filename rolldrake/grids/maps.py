@@ -49,8 +49,21 @@ from rolldrake.inputs.limits import (
 from rolldrake.inputs.safe_yaml import load_yaml
 
 RESULT_COLUMNS = ("I_M", "I_I", "I_IO", "condition_1", "condition_2", "condition_3", "margin", "error")
-#: cells per Dask task (fixed, so that results never depend on the number of workers)
-CHUNK = 4096
+#: cells per Dask task (fixed, so that results never depend on the number of workers); 1024,
+#: not 4096: two workers then share the tasks evenly (30,250 cells on warm clusters: 1.88x
+#: one worker's speed at 1024 cells a task, 1.25x at 4096, docs/performance.md)
+CHUNK = 1024
+#: maps of at most this many cells run in the calling process (`scheduler_for`): below it
+#: starting a local cluster and its workers costs more than the cells (docs/performance.md)
+IN_PROCESS_CELLS = 8192
+
+
+def scheduler_for(cells: int, scheduler=None, workers=None, client=None, limit: int = IN_PROCESS_CELLS) -> str:
+    """'synchronous' (the calling process, Dask's synchronous scheduler) for at most `limit`
+    cells (a map's IN_PROCESS_CELLS, a sweep's sweeps.IN_PROCESS_RUNS) when no cluster is
+    asked for (no client, --scheduler or --workers); 'distributed' otherwise."""
+    asked = client is not None or scheduler or workers is not None
+    return "synchronous" if not asked and cells <= limit else "distributed"
 
 
 @dataclass
@@ -288,7 +301,7 @@ def run_map(
     """Analyse every cell of a map spec (a MapSpec, or a path to one) on Dask.
     `client`: an existing distributed.Client; else `scheduler` or a local cluster.
     `on_chunk(df)` gets each finished chunk's rows (in completion order)."""
-    from rolldrake.grids.cluster import run_on_cluster
+    from rolldrake.grids.cluster import run_in_process, run_on_cluster
 
     if not isinstance(spec, MapSpec):
         spec = load_map_spec(spec)
@@ -307,16 +320,14 @@ def run_map(
         if on_chunk is not None:
             on_chunk(table_of(spec, [(t["start"], chunks[k])]))
 
-    interrupted, nw = run_on_cluster(
-        tasks,
-        _chunk_task,
-        client=client,
-        scheduler=scheduler,
-        workers=workers,
-        progress=progress,
-        on_result=take,
-        label=f"chunks of {chunk} cells",
-    )
+    label = f"chunks of {chunk} cells"
+    if scheduler_for(spec.size, scheduler, workers, client) == "synchronous":
+        interrupted, nw = run_in_process(tasks, _chunk_task, progress=progress, on_result=take, label=label)
+    else:
+        interrupted, nw = run_on_cluster(
+            tasks, _chunk_task, client=client, scheduler=scheduler, workers=workers, progress=progress,
+            on_result=take, label=label,
+        )  # fmt: skip
     done = [(t["start"], c) for t, c in zip(tasks, chunks) if c is not None]
     return MapRun(table_of(spec, done), spec, interrupted, time.perf_counter() - t0, nw)
 
