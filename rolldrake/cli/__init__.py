@@ -1,12 +1,11 @@
 """The `rolldrake` command: `analyze` grasps, `track` a trajectory in Drake,
 run the Section IX `experiment` and the Section X `lift`, `validate` the
 theory against Drake, `map` conditions and `sweep` simulations on Dask, draw a
-run's block `diagram`, keep a generated `hand` as an SDF file."""
+run's block `diagram`, keep a generated `hand` as an SDF file, list the shipped `models`."""
 
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 
 from rolldrake.cli.errors import EXIT_BAD_INPUT, EXIT_BUG, EXIT_INTERRUPTED, answer, report_bug  # noqa: F401
@@ -29,7 +28,7 @@ def main(argv=None) -> int:
     stop = StopRequest().install()
     try:
         from rolldrake import __version__
-        from rolldrake.cli import analyze, diagram, experiment, hand, lift, sweep, track, validate
+        from rolldrake.cli import analyze, diagram, experiment, hand, lift, models, sweep, track, validate
         from rolldrake.cli import map as map_cmd
 
         parser = OneLineParser(prog="rolldrake", description=__doc__)
@@ -44,6 +43,7 @@ def main(argv=None) -> int:
         sweep.register(sub)
         diagram.register(sub)
         hand.register(sub)
+        models.register(sub)
         args = parser.parse_args(argv)
     except BaseException:
         stop.restore()
@@ -54,12 +54,20 @@ def main(argv=None) -> int:
         return stop.exit_status
     if args.command in ("track", "experiment") or (args.command == "lift" and not args.sweep):
         args.stop = stop  # the run goes on counting them (stop.py)
-    else:
-        stop.restore()
-        # Ctrl-C is a KeyboardInterrupt for the other commands (answered in one line), also
-        # when the process was started with SIGINT ignored (a background job of a script)
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-    return answer(args)  # bad input, an unwritable --out, Ctrl-C, a bug: one line each
+        return answer(args)  # bad input, an unwritable --out, Ctrl-C, a bug: one line each
+    stop.restore()
+    from rolldrake.grids.cluster import GUARD, set_verbose
+
+    # SIGINT and SIGTERM are an `Interrupted` for the other commands (the grids write the cells
+    # done; one line, exit 128 + the signal), also when the process was started with SIGINT
+    # ignored (a background job of a script); Dask speaks only with --verbose
+    set_verbose(getattr(args, "verbose", False))
+    GUARD.install()
+    try:
+        return answer(args)
+    finally:
+        GUARD.restore()
+        set_verbose(False)
 
 
 if __name__ == "__main__":

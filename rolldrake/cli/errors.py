@@ -37,6 +37,21 @@ def writing(out, what: str = "write the outputs"):
         raise OutputError(f"{out}: cannot {what} ({e.strerror})") from None
 
 
+def check_outputs(out, names) -> None:
+    """Before a long command runs: --out is a directory (or not there yet) and none of the
+    output files it will write is a directory (OutputError, one line)."""
+    from pathlib import Path
+
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"{out}: cannot write the outputs (--out is a file, not a directory)")
+    for name in names:
+        if (out / name).is_dir():
+            raise OutputError(f"{out}: cannot write the outputs ({out / name} is a directory)")
+    if out.is_dir() and not os.access(out, os.W_OK | os.X_OK):
+        raise OutputError(f"{out}: cannot write the outputs (no permission to write in it)")
+
+
 def answer(args) -> int:
     """Run the command `args.func(args)` and turn what escapes it into one
     line on stderr: bad input (an InputError, the one base class of it) 'error: ...',
@@ -48,11 +63,12 @@ def answer(args) -> int:
     except InputError as e:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as e:
         stop = getattr(args, "stop", None)
-        if not stop:
-            print("interrupted", file=sys.stderr)
-            return EXIT_INTERRUPTED
+        if not stop:  # a grid command's or another's signal (`grids.cluster.SignalGuard`), or a plain Ctrl-C
+            signum = getattr(e, "signum", signal.SIGINT)
+            print(f"interrupted by {signal.Signals(signum).name}", file=sys.stderr)
+            return 128 + signum
         out = getattr(args, "out", None)
         print(f"interrupted by {stop.name}{f'; outputs may be missing from {out}' if out else ''}", file=sys.stderr)
         return stop.exit_status

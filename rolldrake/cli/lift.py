@@ -6,7 +6,7 @@ import math
 import sys
 from pathlib import Path
 
-from rolldrake.cli.errors import EXIT_INTERRUPTED, writing
+from rolldrake.cli.errors import writing
 from rolldrake.cli.runs import keep_meshcat_open, simulate_and_write
 
 
@@ -30,6 +30,7 @@ def register(sub) -> None:
     p.add_argument(
         "--workers", type=int, default=2, help="with --sweep: worker processes of the local cluster (default 2)"
     )
+    p.add_argument("--verbose", action="store_true", help="with --sweep: let Dask's own warnings and logs through")
     p.add_argument(
         "--angles", help="with --sweep: comma-separated contact angles on the left disc [deg] (default 150..230)"
     )
@@ -133,16 +134,21 @@ def _lift(args) -> int:
 
 
 def _sweep(args) -> int:
+    from rolldrake.grids import cluster
     from rolldrake.grids import lift_sweep as ls_
     from rolldrake.simulation.runs.lift import lift_start, load_lift_scenario
     from rolldrake.simulation.scenario import ScenarioError
 
     out = Path(args.out or "out/lift_sweep")
     lift_start(load_lift_scenario(args.scenario))  # bad scenarios fail here, once, not in every cell
-    cells = ls_.build_grid(
+    axes = [
         _numbers(args.angles, "--angles", ls_.DEFAULT_ANGLES),
         _numbers(args.frictions, "--frictions", ls_.DEFAULT_FRICTIONS),
         _numbers(args.forces, "--forces", ls_.DEFAULT_PUSH_FORCES),
+    ]
+    cluster.check_sweep_grid(axes, "--angles x --frictions x --forces", args.scheduler, args.workers)
+    cells = ls_.build_grid(
+        *axes,
         _contact_model(args.contact or "point"),
         args.duration if args.duration is not None else 1.0,
         args.scenario,
@@ -179,7 +185,7 @@ def _sweep(args) -> int:
     ls_.plot_sweep(rows, out / "sweep.png")
     if not_run:
         print(f"interrupted: {out / 'sweep.csv'} holds the {len(rows) - not_run} cells done", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return cluster.GUARD.exit_status
     a = agree
     print(
         f"{len(rows)} cells in {wall:.1f} s: rule and runs agree in {a['agreement'] * 100:.0f} % of {a['cells_run']} "

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from rolldrake.cli.errors import EXIT_INTERRUPTED, writing
+from rolldrake.cli.errors import check_outputs, writing
 
 
 def add_cluster_arguments(p) -> None:
@@ -15,8 +15,12 @@ def add_cluster_arguments(p) -> None:
         help="a running Dask scheduler, e.g. tcp://HOST:8786 (default: a local cluster)",
     )
     p.add_argument(
-        "--workers", type=int, metavar="N", help="worker processes of the local cluster (default: one per core)"
+        "--workers",
+        type=int,
+        metavar="N",
+        help="worker processes of the local cluster (default: one per core; at most 4 per core, 512 MiB each)",
     )
+    p.add_argument("--verbose", action="store_true", help="let Dask's own warnings and logs through")
 
 
 def register(sub) -> None:
@@ -29,20 +33,27 @@ def register(sub) -> None:
 
 
 def check_workers(args) -> None:
+    """--workers and --scheduler, before anything is read: the count within the machine's
+    limit, the address one Dask can dial (`grids.cluster`)."""
+    from rolldrake.grids.cluster import check_address
+    from rolldrake.grids.cluster import check_workers as check_count
     from rolldrake.grids.spec import SpecError
 
-    if args.workers is not None and args.workers < 1:
-        raise SpecError(f"--workers: must be at least 1, got {args.workers}")
-    if args.workers is not None and args.scheduler:
+    check_count(args.workers)
+    if args.workers is not None and args.scheduler is not None:
         raise SpecError("--workers: sets the local cluster; --scheduler names a running one")
+    if args.scheduler is not None:
+        check_address(args.scheduler)
 
 
 def cmd_map(args) -> int:
+    from rolldrake.grids.cluster import GUARD
     from rolldrake.grids.maps import load_map_spec, run_map, summarize_map, write_map
 
     out = Path(args.out)
     with writing(args.out):  # bad specs (SpecError), clusters (ClusterError), Ctrl-C: cli.errors.answer
         check_workers(args)
+        check_outputs(out, ("map.csv", "map.csv.tmp", "summary.json", "map.png"))
         spec = load_map_spec(args.spec)
         out.mkdir(parents=True, exist_ok=True)
         run = run_map(spec, args.scheduler, args.workers)  # Ctrl-C: the chunks done are written below
@@ -55,5 +66,5 @@ def cmd_map(args) -> int:
     )
     if run.interrupted:
         print(f"interrupted: {out / 'map.csv'} holds the {s['cells_done']} cells done", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return GUARD.exit_status
     return 0

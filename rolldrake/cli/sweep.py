@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from rolldrake.cli.errors import EXIT_INTERRUPTED, writing
+from rolldrake.cli.errors import check_outputs, writing
 from rolldrake.cli.map import add_cluster_arguments, check_workers
 
 
@@ -22,12 +22,14 @@ def register(sub) -> None:
 
 
 def cmd_sweep(args) -> int:
+    from rolldrake.grids.cluster import GUARD
     from rolldrake.grids.spec import SpecError
     from rolldrake.grids.sweeps import load_sweep_spec, run_tracking_sweep, summarize_sweep, write_sweep
 
     out = Path(args.out)
     with writing(args.out):  # bad specs (SpecError), clusters (ClusterError), Ctrl-C: cli.errors.answer
         check_workers(args)
+        check_outputs(out, ("sweep.csv", "sweep.csv.tmp", "summary.json", "sweep.png"))
         if args.timeout is not None and not args.timeout > 0:
             raise SpecError(f"--timeout: must be positive, got {args.timeout}")
         spec = load_sweep_spec(args.spec)
@@ -44,5 +46,5 @@ def cmd_sweep(args) -> int:
     )
     if run.interrupted:
         print(f"interrupted: {out / 'sweep.csv'} holds the {s['runs_done']} runs done", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return GUARD.exit_status
     return 0

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 import os
+import signal
 import sys
 import threading
 import time
@@ -23,6 +24,13 @@ from dataclasses import dataclass
 from typing import Any
 
 from rolldrake.inputs.errors import InputError
+from rolldrake.inputs.limits import (
+    MAX_GRID_BYTES,
+    MAX_WORKERS_PER_CORE,
+    SCHEDULER_TIMEOUT,
+    WORKER_BYTES,
+)
+from rolldrake.inputs.safe_yaml import clip
 
 
 class ClusterError(InputError):
@@ -85,33 +93,233 @@ def _one_line(e: BaseException) -> str:
     return f"{type(e).__name__}: {msg}{place}" if msg else f"{type(e).__name__}{place}"
 
 
+def check_address(scheduler: str) -> str:
+    """A --scheduler address Dask can dial ('tcp://HOST:PORT', 'HOST:PORT', tls://, ws://,
+    wss://, inproc://): the address, or a ClusterError naming it."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    shown_ = clip(repr(scheduler), 80)
+    if not isinstance(scheduler, str) or not scheduler.strip():
+        raise ClusterError(f"--scheduler {shown_}: empty address; expected tcp://HOST:PORT")
+    try:
+        scheme, loc = parse_address(scheduler.strip(), strict=False)
+        if scheme not in ("tcp", "tls", "ws", "wss", "inproc"):
+            raise ValueError(f"unknown scheme {scheme!r}")
+        if scheme != "inproc":
+            host, port = parse_host_port(loc)
+            if not host or not port or not 0 < int(port) < 65536:
+                raise ValueError("needs a host and a port from 1 to 65535")
+    except (ValueError, TypeError) as e:
+        raise ClusterError(f"--scheduler {shown_}: not an address like tcp://HOST:PORT ({clip(str(e), 80)})") from None
+    return scheduler.strip()
+
+
+def _reach(address: str, timeout: float) -> None:
+    """Connect to the scheduler and ask its identity, all within `timeout` s (a closed port,
+    a silent server, a server that is not Dask's: ClusterError)."""
+    import asyncio
+
+    from distributed.core import rpc
+
+    async def ask():
+        async with rpc(address, timeout=timeout) as r:
+            return await r.identity()
+
+    try:
+        ident = asyncio.run(asyncio.wait_for(ask(), timeout))
+    except TimeoutError:
+        raise ClusterError(f"--scheduler {address}: no answer within {timeout:g} s (SCHEDULER_TIMEOUT)") from None
+    except Exception as e:  # noqa: BLE001 - refused, reset, not a Dask scheduler: one line
+        msg = clip(str(e) or type(e).__name__, 100)
+        raise ClusterError(f"--scheduler {address}: cannot connect ({msg})") from None
+    if not isinstance(ident, dict) or ident.get("type") != "Scheduler":
+        raise ClusterError(f"--scheduler {address}: the server there is not a Dask scheduler")
+
+
+def max_workers() -> int:
+    """The most worker processes a local cluster may start on this machine (limits.py:
+    MAX_WORKERS_PER_CORE per core, and as many WORKER_BYTES as its memory holds)."""
+    cores = os.cpu_count() or 1
+    try:
+        memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        memory = cores * MAX_WORKERS_PER_CORE * WORKER_BYTES
+    return max(1, min(cores * MAX_WORKERS_PER_CORE, memory // WORKER_BYTES))
+
+
+def check_workers(workers: int | None) -> None:
+    """--workers within 1 .. max_workers() (ClusterError naming the limit otherwise)."""
+    if workers is None:
+        return
+    if workers < 1:
+        raise ClusterError(f"--workers: must be at least 1, got {workers}")
+    if workers > (hi := max_workers()):
+        raise ClusterError(
+            f"--workers: {workers} is more than this machine holds ({hi}: {MAX_WORKERS_PER_CORE} per core, "
+            f"{WORKER_BYTES >> 20} MiB each; limits.py)"
+        )
+
+
+def check_grid_memory(cells: int, cell_bytes: int, where: str) -> None:
+    """A grid of `cells` cells of `cell_bytes` each fits in MAX_GRID_BYTES (ClusterError otherwise)."""
+    need = cells * cell_bytes
+    if need > MAX_GRID_BYTES:
+        raise ClusterError(
+            f"{where}: {cells} cells would take about {need / 2**30:.1f} GiB, more than the limit of "
+            f"{MAX_GRID_BYTES / 2**30:g} GiB (MAX_GRID_BYTES; at most {MAX_GRID_BYTES // cell_bytes} cells "
+            "of this kind)"
+        )
+
+
+def check_sweep_grid(axes: list, where: str, scheduler: str | None, workers: int | None) -> None:
+    """A grid given as value lists on the command line (the lift sweep's), before its cells are
+    made: at most MAX_CELLS cells and MAX_GRID_BYTES of tasks; --workers and --scheduler valid."""
+    from rolldrake.inputs.limits import MAX_CELLS, TASK_CELL_BYTES
+
+    cells = 1
+    for values in axes:
+        cells *= len(values)
+    if cells > MAX_CELLS:
+        raise ClusterError(f"{where}: {cells} cells, more than the limit of {MAX_CELLS}")
+    check_grid_memory(cells, TASK_CELL_BYTES, where)
+    check_workers(workers)
+    if scheduler is not None:
+        check_address(scheduler)
+
+
+#: Dask's own warnings and logs reach the terminal only with --verbose (`set_verbose`)
+_verbose = False
+
+
+def set_verbose(on: bool) -> None:
+    global _verbose
+    _verbose = bool(on)
+
+
+@contextmanager
+def quiet_dask():
+    """Dask's loggers and warnings silenced (unless --verbose): its messages are not answers."""
+    if _verbose:
+        yield
+        return
+    import warnings
+
+    names = ("distributed", "tornado", "bokeh", "asyncio")
+    saved = {n: (logging.getLogger(n).level, logging.getLogger(n).propagate) for n in names}
+    for n in names:
+        logging.getLogger(n).setLevel(logging.CRITICAL + 1)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            yield
+    finally:
+        for n, (level, _) in saved.items():
+            logging.getLogger(n).setLevel(level)
+
+
 @contextmanager
 def dask_client(scheduler: str | None = None, workers: int | None = None):
-    """A distributed.Client: of the scheduler at `scheduler`, or of a new
-    LocalCluster with `workers` single-threaded processes (default: one per
-    core). The local cluster is closed on exit."""
-    from distributed import Client, LocalCluster
+    """A distributed.Client: of the scheduler at `scheduler` (checked, and reached within
+    SCHEDULER_TIMEOUT), or of a new LocalCluster with `workers` single-threaded processes
+    (default: one per core) listening on 127.0.0.1 only, with no dashboard. The local
+    cluster is closed on exit. The worker processes start with SIGINT ignored, so that a
+    Ctrl-C to the process group stops the command (one line), not each worker (a traceback)."""
+    check_workers(workers)
+    with quiet_dask():
+        from distributed import Client, LocalCluster
 
-    if scheduler:
-        try:
-            client = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError) as e:
-            raise ClusterError(f"--scheduler {scheduler}: cannot connect ({' '.join(str(e).split())[:120]})") from None
+        if scheduler is not None:
+            address = check_address(scheduler)
+            _reach(address, SCHEDULER_TIMEOUT)
+            try:
+                client = Client(address, timeout=f"{SCHEDULER_TIMEOUT}s")
+            except (OSError, TimeoutError) as e:
+                raise ClusterError(f"--scheduler {address}: cannot connect ({clip(str(e), 100)})") from None
+            try:
+                yield client
+            finally:
+                with GUARD.deferred(raise_after=False):
+                    client.close()
+            return
+        n = workers or os.cpu_count() or 1
+        level = logging.WARNING if _verbose else logging.CRITICAL + 1
+        with GUARD.deferred(raise_after=False):  # a signal now stops the command once the cluster is up
+            # (no orphaned workers): run_cells then runs nothing and the command writes its (empty) outputs
+            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # inherited by the spawned workers
+            try:
+                cluster = LocalCluster(
+                    n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                    dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False}, silence_logs=level,
+                )  # fmt: skip
+                client = Client(cluster)
+            finally:
+                signal.signal(signal.SIGINT, previous)
         try:
             yield client
         finally:
-            client.close()
-        return
-    n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(
-        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.ERROR
-    )
-    client = Client(cluster)
-    try:
-        yield client
-    finally:
-        client.close()
-        cluster.close()
+            with GUARD.deferred(raise_after=False):
+                client.close()
+                cluster.close()
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM during a grid command (`signum`)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+class SignalGuard:
+    """SIGINT and SIGTERM for the grid commands: the first raises `Interrupted` in the main
+    thread (the cells done are written, one line, exit 128 + its number); inside `deferred()`
+    (the cluster starting or closing) it is held until the block ends; later ones are only
+    counted, and the third gets the default action (a stuck command can still be killed)."""
+
+    def __init__(self):
+        self.signum, self.count, self._hold, self._raised = 0, 0, 0, False
+
+    @property
+    def exit_status(self) -> int:
+        return 128 + (self.signum or signal.SIGINT)
+
+    def install(self) -> SignalGuard:
+        """Handle SIGINT and SIGTERM (main thread) until `restore`, counting from none."""
+        self.signum, self.count, self._hold, self._raised = 0, 0, 0, False
+        self._previous = {s: signal.signal(s, self._handle) for s in (signal.SIGINT, signal.SIGTERM)}
+        return self
+
+    def restore(self) -> None:
+        for s, h in getattr(self, "_previous", {}).items():
+            signal.signal(s, h)
+        self._previous = {}
+
+    def _handle(self, signum, frame) -> None:
+        self.count += 1
+        self.signum = self.signum or signum
+        if self.count >= 3:
+            signal.signal(signum, signal.SIG_DFL)
+            os.kill(os.getpid(), signum)
+        if not self._hold and not self._raised:
+            self._raised = True
+            raise Interrupted(self.signum)
+
+    @contextmanager
+    def deferred(self, raise_after: bool = True):
+        """A signal inside is held; after the block it is raised (`raise_after`), or left for
+        the caller to find in `signum` (a cluster closing after the cells are done)."""
+        self._hold += 1
+        try:
+            yield
+        finally:
+            self._hold -= 1
+        if not self._hold and self.signum and not self._raised:
+            self._raised = True  # answered once: later signals are only counted
+            if raise_after:
+                raise Interrupted(self.signum)
+
+
+GUARD = SignalGuard()
 
 
 class Progress:
@@ -156,11 +364,14 @@ def run_cells(
     from distributed import as_completed
 
     results: list[CellResult | None] = [None] * len(cells)
+    if GUARD.signum:  # signalled while the cluster started
+        return results, True
     bar = Progress(len(cells), label, progress)
-    futures = [client.submit(run_guarded, fn, cell, timeout, pure=False) for cell in cells]
-    index = {f.key: k for k, f in enumerate(futures)}
-    interrupted = False
+    futures, index, interrupted = [], {}, False
     try:
+        for k, cell in enumerate(cells):  # a signal while submitting stops here too
+            futures.append(client.submit(run_guarded, fn, cell, timeout, pure=False))
+            index[futures[-1].key] = k
         for fut in as_completed(futures):
             k = index[fut.key]
             try:
@@ -173,7 +384,8 @@ def run_cells(
                 on_result(k, res)
     except KeyboardInterrupt:
         interrupted = True
-        client.cancel([f for f in futures if not f.done()])
+        with GUARD.deferred(raise_after=False):
+            client.cancel([f for f in futures if not f.done()])
     finally:
         bar.close()
     return results, interrupted
@@ -192,4 +404,5 @@ def run_on_cluster(tasks: list, fn, *, client=None, scheduler=None, workers=None
     if client is not None:
         return go(client)
     with dask_client(scheduler, workers) as cl:
-        return go(cl)
+        interrupted, nw = go(cl)
+    return interrupted or bool(GUARD.signum), nw  # a signal while the cluster closed counts too

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from rolldrake.inputs.errors import InputError
-from rolldrake.inputs.limits import MAX_CELLS, MAX_PARAMETERS
+from rolldrake.inputs.limits import MAP_CELL_BYTES, MAX_CELLS, MAX_GRID_BYTES, MAX_PARAMETERS
 from rolldrake.inputs.paths import resolve
 from rolldrake.inputs.safe_yaml import load_yaml, shown
 
@@ -97,8 +97,9 @@ def check_grasp_path(base: dict, path: str, fail) -> list:
     return tokens
 
 
-def parse_axes(vary, fail, numeric: bool = True) -> list[Axis]:
-    """The `vary:` mapping: path -> {from, to, steps} or {values: [...]}."""
+def parse_axes(vary, fail, numeric: bool = True, cell_bytes: int = MAP_CELL_BYTES, kind: str = "map") -> list[Axis]:
+    """The `vary:` mapping: path -> {from, to, steps} or {values: [...]}; at most MAX_CELLS
+    cells, and at most MAX_GRID_BYTES of them at `cell_bytes` each (limits.py)."""
     if not isinstance(vary, dict) or not vary:
         fail("vary", "expected a mapping of 1 to 3 paths, each {from, to, steps} or {values: [...]}")
     if len(vary) > MAX_PARAMETERS:
@@ -140,6 +141,13 @@ def parse_axes(vary, fail, numeric: bool = True) -> list[Axis]:
         axes.append(Axis(str(path), [float(v) for v in np.linspace(lo, hi, steps)], links))
     if (cells := math.prod(len(a.values) for a in axes)) > MAX_CELLS:
         fail("vary", f"{cells} cells, more than the limit of {MAX_CELLS}")
+    if (need := cells * cell_bytes) > MAX_GRID_BYTES:
+        fail(
+            "vary",
+            f"{cells} cells would take about {need / 2**30:.1f} GiB, more than the limit of "
+            f"{MAX_GRID_BYTES / 2**30:g} GiB (MAX_GRID_BYTES: at most {MAX_GRID_BYTES // cell_bytes} cells "
+            f"of a {kind})",
+        )
     return axes
 
 
@@ -167,8 +175,9 @@ def _links(raw, where, fail) -> tuple:
 
 def load_yaml_spec(path) -> tuple[dict, str]:
     """A map or sweep spec's data, read by the shared safe loader (`rolldrake.inputs.safe_yaml`)."""
-    data, _ = load_yaml(Path(path), SpecError, kind="spec")
-    return data, shown(Path(path))
+    path = path if isinstance(path, str) else Path(path)  # a package:// URL stays a URL
+    data, _ = load_yaml(path, SpecError, kind="spec")
+    return data, shown(path)
 
 
 def resolve_relative(url: str, spec_source: str) -> Path:
@@ -177,7 +186,7 @@ def resolve_relative(url: str, spec_source: str) -> Path:
     p = resolve(url)
     if url.startswith("package://") or p.is_absolute() or p.exists():
         return p
-    alt = Path(spec_source).parent / p
+    alt = resolve(spec_source).parent / p
     return alt if alt.exists() else p
 
 

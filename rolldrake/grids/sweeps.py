@@ -43,6 +43,7 @@ from rolldrake.grids.spec import (
     set_path,
 )
 from rolldrake.inputs.errors import InputError
+from rolldrake.inputs.limits import TASK_CELL_BYTES
 from rolldrake.inputs.safe_yaml import brief, load_yaml
 from rolldrake.simulation.scenario import ScenarioError
 
@@ -175,7 +176,7 @@ def sweep_spec_from_dict(data: dict, source: str = "<spec>") -> SweepSpec:
         gbase, _ = load_yaml(gpath, GraspError, kind="grasp")
     except GraspError as e:
         fail("scenario", f"grasp: {e}")
-    axes = parse_axes(data.get("vary"), fail, numeric=False)
+    axes = parse_axes(data.get("vary"), fail, numeric=False, cell_bytes=TASK_CELL_BYTES, kind="sweep")
     for a in axes:
         where = f"vary.{a.path}"
         if a.links:

@@ -104,6 +104,18 @@ MIN_ENTRIES: dict[str, int] = {
 # ---- map and sweep specs (rolldrake.grids.maps)
 MAX_PARAMETERS = 3  # varied paths of one spec
 MAX_CELLS = 10_000_000  # cells of one map or sweep (10 million maps run in about half an hour here)
+#: the most memory a grid may take on the machine that starts it (its cells times their cost below); a
+#: grid over it is refused before anything runs (docs/decisions/grid-guards.md)
+MAX_GRID_BYTES = 2 << 30  # 2 GiB
+MAP_CELL_BYTES = 700  # per map cell: the grid, the result columns, the table and its CSV (a 9.9 M-cell map: > 6 GB)
+TASK_CELL_BYTES = 20_000  # per sweep or lift-sweep cell: one Dask future, its task and its result row
+#: worker processes of a local cluster: at most this many per core, and as many as the memory holds
+MAX_WORKERS_PER_CORE = 4
+WORKER_BYTES = 512 << 20  # what one worker process takes at least (Python, numpy, pydrake imported)
+#: seconds to reach a --scheduler (connect and handshake) before it is called unreachable
+SCHEDULER_TIMEOUT = 10.0
+#: log samples of one run (duration / log_period): more would not fit in memory
+MAX_LOG_SAMPLES = 1_000_000
 
 DEFAULT_BOUND = 1e12
 DEFAULT_MAX_ENTRIES = 10_000

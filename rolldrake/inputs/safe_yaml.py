@@ -22,6 +22,7 @@ import stat
 import yaml
 
 from rolldrake.inputs.errors import InputError
+from rolldrake.inputs.paths import PACKAGE_PREFIX, resolve
 
 MAX_BYTES = 1 << 20  # 1 MiB
 MAX_DEPTH = 16
@@ -77,12 +78,15 @@ def join(where: str, key) -> str:
 
 def read_text(path, error=InputError, limit: int = MAX_BYTES) -> str:
     """The text of a regular file of at most `limit` bytes, strict UTF-8 (a
-    UTF-8 byte-order mark is allowed), with no NUL characters."""
+    UTF-8 byte-order mark is allowed), with no NUL characters. `path` may be a
+    package://rolldrake/ URL of a shipped file."""
     name = shown(path)
 
     def fail(problem):
         raise error(f"{name}: {FILE}: {problem}")
 
+    if isinstance(path, str) and path.startswith(PACKAGE_PREFIX):  # a shipped file, by name
+        path = resolve(path)
     try:
         fd = os.open(os.fspath(path), os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0))
     except OSError as e:

@@ -20,6 +20,7 @@ from rolldrake.inputs.limits import (
     CHOICES,
     DEFAULT_MAX_ENTRIES,
     MAX_ENTRIES,
+    MAX_LOG_SAMPLES,
     MAX_STRING,
     MIN_ENTRIES,
     RANGES,
@@ -36,7 +37,7 @@ def load_typed(path_or_data, schema, *, source: str | None = None, defaults=None
     `source` names it in messages (default: the file's name, or '<data>')."""
     if isinstance(path_or_data, (str, Path)):
         source = source or shown(path_or_data)
-        data, _ = load_yaml(Path(path_or_data), error, kind=kind)
+        data, _ = load_yaml(path_or_data, error, kind=kind)
     else:
         source, data = source or "<data>", path_or_data
         if not isinstance(data, dict):
@@ -45,9 +46,33 @@ def load_typed(path_or_data, schema, *, source: str | None = None, defaults=None
     # floats written as floats (an integer 1000 for a float field is fine in the file)
     text = yaml.safe_dump(_floats(data, schema))
     try:
-        return yaml_load_typed(schema, text, schema() if defaults is None else defaults)
+        obj = yaml_load_typed(schema, text, schema() if defaults is None else defaults)
     except Exception as e:  # pydrake's yaml raises several kinds; each becomes one line
         raise error(f"{source}: {TOP}: {clip(str(e) or type(e).__name__, 120)}") from None
+    check_whole(obj, source, error)
+    return obj
+
+
+def check_whole(obj, source: str, error=InputError) -> None:
+    """The rules on a loaded run scenario as a whole: its log fits in memory (duration /
+    log_period at most MAX_LOG_SAMPLES samples) and a `hand` file it names is a small regular
+    text file (`safe_yaml.read_text`: a FIFO or a device would hang Drake's parser)."""
+    duration, period = getattr(obj, "duration", None), getattr(obj, "log_period", None)
+    if isinstance(duration, float) and isinstance(period, float) and period > 0:
+        if (n := duration / period) > MAX_LOG_SAMPLES:
+            raise error(
+                f"{source}: log_period: {period:g} s over duration {duration:g} s is {n:.3g} log samples, "
+                f"more than the limit of {MAX_LOG_SAMPLES}"
+            )
+    hand = getattr(obj, "hand", None)
+    if isinstance(hand, str) and hand:
+        from rolldrake.inputs.paths import resolve
+        from rolldrake.inputs.safe_yaml import read_text
+
+        try:
+            read_text(resolve(hand), error)
+        except InputError as e:
+            raise error(f"{source}: hand: {e}") from None
 
 
 def yaml_load_typed(schema, text: str, defaults):
