@@ -111,6 +111,7 @@ nav:
       - decisions/batched-analysis.md
       - decisions/dask-cells.md
       - decisions/input-limits.md
+      - decisions/grid-guards.md
       - decisions/workspace-check.md
       - decisions/zeta-sensing.md
   - Performance: performance.md

@@ -527,3 +527,129 @@ def test_good_scenario_passes_the_same_checks(tmp_path):
     sc = load_scenario(p)
     assert sc.kp == 1000.0 and sc.gains["right.y"].kp == 500.0 and isinstance(sc.gains["right.y"].kp, float)
     assert load_scenario().plant.time_step == 0.001
+
+
+# --- the grid commands' own bad inputs (scripts/bad_inputs.py tries them as subprocesses) ------
+
+_MAP = "grasp: package://rolldrake/grasps/fig3c.yaml\nvary:\n  friction: {from: 0.1, to: 1.0, steps: 4}\n"
+_SWEEP = "scenario: package://rolldrake/scenarios/fig6.yaml\nset: {duration: 0.05}\nvary:\n  kp: {values: [1000]}\n"
+_BIG_MAP = (
+    "grasp: package://rolldrake/grasps/fig3c.yaml\nvary:\n  friction: {from: 0.1, to: 1.0, steps: 215}\n"
+    "  finger_contacts[0].angle_deg: {from: 200, to: 250, steps: 215}\n  objects[0].mass: {from: 0.1, to: 1, steps: 214}\n"
+)
+_BIG_SWEEP = _SWEEP.replace(
+    "kp: {values: [1000]}", "kp: {from: 500, to: 1500, steps: 1000}\n  kv: {from: 1, to: 30, steps: 200}"
+)
+
+
+def _hand_fifo(d):
+    os.mkfifo(d / "hand.sdf")
+    return str(d / "hand.sdf")
+
+
+def _shipped_with(d, name, **fields):
+    text = (ROOT / "models" / "scenarios" / name).read_text()
+    keep = [ln for ln in text.splitlines() if ln.split(":")[0] not in fields]
+    (d / name).write_text("\n".join(keep + [f"{k}: {v}" for k, v in fields.items()]) + "\n")
+    return str(d / name)
+
+
+#: (id, argv builder (tmp dir, map spec, sweep spec) -> argv, what the one line says)
+GRID_CASES = [
+    ("map --scheduler ''", lambda d, m, s: ["map", m, "--scheduler", ""], "--scheduler '': empty address"),
+    ("map --scheduler garbage", lambda d, m, s: ["map", m, "--scheduler", "no such:://x"],
+     "--scheduler 'no such:://x': not an address like tcp://HOST:PORT"),
+    ("map --scheduler no port", lambda d, m, s: ["map", m, "--scheduler", "tcp://127.0.0.1"],
+     "not an address like tcp://HOST:PORT"),
+    ("sweep --scheduler udp", lambda d, m, s: ["sweep", s, "--scheduler", "udp://127.0.0.1:5"],
+     "not an address like tcp://HOST:PORT (unknown scheme 'udp')"),
+    ("lift --sweep --scheduler ''", lambda d, m, s: ["lift", "--sweep", "--scheduler", ""], "empty address"),
+    ("map --workers 10000", lambda d, m, s: ["map", m, "--workers", "10000"],
+     "--workers: 10000 is more than this machine holds"),
+    ("sweep --workers 0", lambda d, m, s: ["sweep", s, "--workers", "0"], "--workers: must be at least 1"),
+    ("lift --sweep --workers 10000", lambda d, m, s: ["lift", "--sweep", "--workers", "10000"],
+     "--workers: 10000 is more than this machine holds"),
+    ("map of 9.9 M cells", lambda d, m, s: ["map", str(_put(d / "big.yaml", _BIG_MAP))],
+     "vary: 9892150 cells would take about 6.4 GiB, more than the limit of 2 GiB (MAX_GRID_BYTES"),
+    ("sweep of 200000 cells", lambda d, m, s: ["sweep", str(_put(d / "big.yaml", _BIG_SWEEP))],
+     "vary: 200000 cells would take about 3.7 GiB, more than the limit of 2 GiB"),
+    ("lift --sweep of 1e8 cells", lambda d, m, s: ["lift", "--sweep", "--angles", ",".join(["200"] * 1000),
+     "--frictions", ",".join(["0.5"] * 1000), "--forces", ",".join(["5"] * 100)],
+     "--angles x --frictions x --forces: 100000000 cells, more than the limit of 10000000"),
+    ("lift --sweep of 3e6 cells", lambda d, m, s: ["lift", "--sweep", "--angles", ",".join(["200"] * 1000),
+     "--frictions", ",".join(["0.5"] * 1000)], "3000000 cells would take about 55.9 GiB"),  # 3e6 x 20 kB
+    ("map.csv is a directory", lambda d, m, s: [(d / "o" / "map.csv").mkdir(parents=True), "map", m][1:],
+     "o: cannot write the outputs ("),
+    ("summary.json is a directory", lambda d, m, s: [(d / "o" / "summary.json").mkdir(parents=True), "map", m][1:],
+     "summary.json is a directory)"),
+    ("sweep.csv is a directory", lambda d, m, s: [(d / "o" / "sweep.csv").mkdir(parents=True), "sweep", s][1:],
+     "sweep.csv is a directory)"),
+    ("--out is a file", lambda d, m, s: [_put(d / "o", "x"), "map", m][1:], "--out is a file, not a directory"),
+    ("sweep set: hand is a FIFO", lambda d, m, s: ["sweep", str(_put(d / "h.yaml", _SWEEP.replace(
+     "{duration: 0.05}", f"{{duration: 0.05, hand: {_hand_fifo(d)}}}")))], "hand: "),
+    ("experiment hand is a FIFO", lambda d, m, s: ["experiment", "--scenario",
+     _shipped_with(d, "sec9.yaml", hand=_hand_fifo(d))], "hand: "),
+    ("lift log_period 1e-9", lambda d, m, s: ["lift", "--scenario", _shipped_with(d, "lift.yaml", log_period="1.0e-9")],
+     "log_period: 1e-09 s over duration 2 s is 2e+09 log samples, more than the limit of 1000000"),
+    ("track log_period 1e-9", lambda d, m, s: ["track", "--scenario",
+     _shipped_with(d, "fig6.yaml", log_period="1.0e-9", control_period="1.0e-9")], "log_period: "),
+]  # fmt: skip
+
+
+def _put(p, text):
+    p.write_text(text)
+    return p
+
+
+@pytest.mark.parametrize("label,argv_of,message", GRID_CASES, ids=[c[0] for c in GRID_CASES])
+def test_grid_commands_bad_inputs_one_line(tmp_path, capsys, label, argv_of, message):
+    """Refused before any cluster starts: exit 2, one line naming the flag, file or limit."""
+    argv = argv_of(tmp_path, str(_put(tmp_path / "m.yaml", _MAP)), str(_put(tmp_path / "s.yaml", _SWEEP)))
+    status, _, err = _run(capsys, [*argv, "--out", str(tmp_path / "o")])
+    assert status == 2 and err.count("\n") == 1 and err.startswith("error: ") and message in err, err
+    if "FIFO" in label:
+        assert "is a FIFO, not a regular file" in err
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["analyze", "package://rolldrake/grasps/fig3c.yaml", "--json"],
+        ["diagram", "--run", "track", "--scenario", "package://rolldrake/scenarios/fig6.yaml", "--help"],
+    ],
+)
+def test_shipped_files_by_name(capsys, argv):
+    """package://rolldrake/... names a shipped file for every file argument (analyze's too)."""
+    if "--help" in argv:
+        with pytest.raises(SystemExit):
+            cli.main(argv)
+        return
+    status, out, err = _run(capsys, argv)
+    assert status == 0 and not err and json.loads(out)["I_M"] == 4  # Table I, Fig. 3(c)
+
+
+def test_specs_and_their_files_by_name():
+    from rolldrake.grids.maps import load_map_spec
+    from rolldrake.grids.sweeps import load_sweep_spec
+
+    assert load_map_spec("package://rolldrake/maps/fig3c_angle_friction.yaml").size == 151 * 99
+    assert load_sweep_spec("package://rolldrake/sweeps/fig6_basin.yaml").size == 11 * 11 * 3
+
+
+def test_models_lists_every_shipped_file(capsys):
+    """`rolldrake models` lists what the package ships (from the package, so from a wheel too),
+    each name readable by the safe reader."""
+    from rolldrake.inputs.safe_yaml import read_text
+
+    assert cli.main(["models", "--json"]) == 0
+    rows = [json.loads(ln) for ln in capsys.readouterr().out.splitlines()]
+    models = ROOT / "models"
+    expected = {f"package://rolldrake/{p.relative_to(models)}" for p in models.glob("*.sdf")}
+    for folder in ("grasps", "scenarios", "maps", "sweeps"):
+        expected |= {f"package://rolldrake/{folder}/{p.name}" for p in (models / folder).glob("*.yaml")}
+    assert {r["url"] for r in rows} == expected
+    assert {r["kind"] for r in rows} == {"grasp", "hand", "scenario", "map spec", "sweep spec"}
+    for r in rows:
+        assert read_text(r["url"]) and r["about"], r
+    assert cli.main(["models", "--kind", "map"]) == 0
+    assert len(capsys.readouterr().out.splitlines()) == len(list((models / "maps").glob("*.yaml")))

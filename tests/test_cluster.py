@@ -288,3 +288,74 @@ def test_sweep_cells_are_built_in_memory(monkeypatch):
         cell_scenario(spec.cells()[1])
     msg = str(e.value)
     assert msg.startswith("s.yaml: vary: the cell {'grasp.friction': -1.0}: grasp: ") and "friction: must be" in msg
+
+
+# --- --scheduler addresses that cannot be reached, the local cluster's manners -------------------
+
+
+@pytest.fixture
+def silent_server():
+    """A socket on 127.0.0.1 that accepts connections (the kernel's backlog) and never answers."""
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    s.listen(8)
+    yield f"tcp://127.0.0.1:{s.getsockname()[1]}"
+    s.close()
+
+
+@pytest.fixture
+def closed_port():
+    """A port on 127.0.0.1 bound and not listening: a connection is refused."""
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    yield f"tcp://127.0.0.1:{s.getsockname()[1]}"
+    s.close()
+
+
+@pytest.mark.parametrize("command", ["map", "sweep"])
+@pytest.mark.parametrize(
+    "server,message", [("silent_server", "no answer within 1 s"), ("closed_port", "cannot connect")]
+)
+def test_unreachable_scheduler_is_one_line(tmp_path, capsys, monkeypatch, request, command, server, message):
+    """A closed port and a silent server: one line naming the address, within the timeout
+    (SCHEDULER_TIMEOUT, 1 s here) instead of Dask's minute of retries."""
+    from rolldrake.cli import main
+    from rolldrake.grids import cluster
+
+    monkeypatch.setattr(cluster, "SCHEDULER_TIMEOUT", 1.0)
+    address = request.getfixturevalue(server)
+    spec = tmp_path / "spec.yaml"
+    if command == "map":
+        spec.write_text("grasp: package://rolldrake/grasps/fig3c.yaml\nvary: {friction: {values: [0.5]}}\n")
+    else:
+        spec.write_text("scenario: package://rolldrake/scenarios/fig6.yaml\nvary: {kp: {values: [1000]}}\n")
+    assert main([command, str(spec), "--scheduler", address, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"error: --scheduler {address}: {message}"), err
+
+
+def test_local_cluster_is_quiet_on_loopback_without_dashboard(capsys, caplog):
+    """Port 8787 taken: no 'Port 8787 is already in use' (nor any Dask log) reaches the
+    terminal; the scheduler, its HTTP server and the workers listen on 127.0.0.1 only."""
+    from rolldrake.grids.cluster import dask_client
+
+    busy = socket.socket()
+    busy.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        busy.bind(("127.0.0.1", 8787))
+        busy.listen(1)
+    except OSError:
+        pass  # taken already: the case holds
+    try:
+        with dask_client(workers=1) as client:
+            info = client.scheduler_info()
+            http = client.cluster.scheduler.http_server
+            hosts = {http.address} | {w.split("//")[1].rsplit(":", 1)[0] for w in info["workers"]}
+            assert client.scheduler.address.startswith("tcp://127.0.0.1:")
+            assert "dashboard" not in client.cluster.scheduler.services or not client.dashboard_link.endswith(":8787")
+            assert client.submit(abs, -3).result() == 3
+    finally:
+        busy.close()
+    out, err = capsys.readouterr()
+    assert hosts == {"127.0.0.1"} and not out and not err, (hosts, err)
+    assert not [r for r in caplog.records if r.name.startswith("distributed") and r.levelno >= 30]

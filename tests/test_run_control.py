@@ -308,3 +308,17 @@ def test_runs_stop_on_sigint_with_their_outputs_up_to_then(tmp_path, command):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["interrupted"] and 0 < summary["t_end"] < 1e5
     assert len(np.load(out / "log.npz")["t"]) > 1
+
+
+@pytest.mark.parametrize("case", ["map SIGTERM", "lift --sweep SIGTERM to the group"])
+def test_grid_commands_answer_signals_in_one_line(case):
+    """A grid command signalled (the process, or its whole group as Ctrl-C does, workers too):
+    one line, exit 128 + the signal, the cells done in the CSV, no traceback and no process of
+    its session left (scripts/bad_inputs.py's case, signalled sooner to stay short)."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import bad_inputs
+
+    name, expected, argv_of, (signum, group, _), csv = next(c for c in bad_inputs.CASES if c[0] == case)
+    rec = bad_inputs.run_case((name, expected, argv_of, (signum, group, 6.0), csv), {}, hang=90.0)
+    assert rec["clean"], rec
+    assert rec["exit"] == 128 + signum and rec["first_line"].startswith("interrupted")

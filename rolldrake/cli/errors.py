@@ -66,9 +66,9 @@ def answer(args) -> int:
     except KeyboardInterrupt as e:
         stop = getattr(args, "stop", None)
         if not stop:  # a grid command's or another's signal (`grids.cluster.SignalGuard`), or a plain Ctrl-C
-            signum = getattr(e, "signum", signal.SIGINT)
-            print(f"interrupted by {signal.Signals(signum).name}", file=sys.stderr)
-            return 128 + signum
+            signum = getattr(e, "signum", None)
+            print(f"interrupted by {signal.Signals(signum).name}" if signum else "interrupted", file=sys.stderr)
+            return 128 + signum if signum else EXIT_INTERRUPTED
         out = getattr(args, "out", None)
         print(f"interrupted by {stop.name}{f'; outputs may be missing from {out}' if out else ''}", file=sys.stderr)
         return stop.exit_status
