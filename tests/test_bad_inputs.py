@@ -535,7 +535,8 @@ _MAP = "grasp: package://rolldrake/grasps/fig3c.yaml\nvary:\n  friction: {from: 
 _SWEEP = "scenario: package://rolldrake/scenarios/fig6.yaml\nset: {duration: 0.05}\nvary:\n  kp: {values: [1000]}\n"
 _BIG_MAP = (
     "grasp: package://rolldrake/grasps/fig3c.yaml\nvary:\n  friction: {from: 0.1, to: 1.0, steps: 215}\n"
-    "  finger_contacts[0].angle_deg: {from: 200, to: 250, steps: 215}\n  objects[0].mass: {from: 0.1, to: 1, steps: 214}\n"
+    "  finger_contacts[0].angle_deg: {from: 200, to: 250, steps: 215}\n"
+    "  objects[0].mass: {from: 0.1, to: 1, steps: 214}\n"
 )
 _BIG_SWEEP = _SWEEP.replace(
     "kp: {values: [1000]}", "kp: {from: 500, to: 1500, steps: 1000}\n  kv: {from: 1, to: 30, steps: 200}"
