@@ -118,8 +118,18 @@ def _reach(address: str, timeout: float) -> None:
     """Connect to the scheduler and ask its identity, all within `timeout` s (a closed port,
     a silent server, a server that is not Dask's: ClusterError)."""
     import asyncio
+    import socket
 
+    from distributed.comm.addressing import parse_address, parse_host_port
     from distributed.core import rpc
+
+    scheme, loc = parse_address(address, strict=False)
+    if scheme in ("tcp", "tls"):  # a refused port is said at once (Dask would retry until the timeout)
+        try:
+            socket.create_connection(parse_host_port(loc), timeout=timeout).close()
+        except OSError as e:
+            why = "no answer" if isinstance(e, TimeoutError) else (e.strerror or type(e).__name__).lower()
+            raise ClusterError(f"--scheduler {address}: cannot connect ({why})") from None
 
     async def ask():
         async with rpc(address, timeout=timeout) as r:
@@ -252,8 +262,15 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
                     dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False}, silence_logs=level,
                 )  # fmt: skip
                 client = Client(cluster)
+            except Exception:
+                if not GUARD.signum:
+                    raise
+                cluster = client = None  # a SIGTERM to the group ended a worker as it started
             finally:
                 signal.signal(signal.SIGINT, previous)
+        if client is None:  # the command runs no cell (run_cells sees the signal) and writes what it has
+            yield None
+            return
         try:
             yield client
         finally:
