@@ -84,6 +84,9 @@ def _closed(env):
     return f"tcp://127.0.0.1:{env['closed_port']}"
 
 
+#: a lift sweep of 16 cells (long enough to be signalled while it runs)
+LIFT_GRID = ["--angles", "190,200,205,210,215,220,225,230", "--frictions", "0.4,0.8", "--forces", "5"]
+
 #: (case, expected exit, argv builder (dir, env) -> args after `rolldrake`, signal (sig, to group, delay) or None,
 #:  a CSV that must be there after a signal)
 CASES: list[tuple] = []
@@ -170,13 +173,14 @@ CASES += [
                    "  finger_contacts[0].angle_deg: {from: 200, to: 250, steps: 2000}"), "--workers", "1",
                    "--out", str(d / "o")], (signal.SIGTERM, False, 20.0), "o/map.csv"),
     ("sweep Ctrl-C to the group", 130,
-     lambda d, e: ["sweep", _sweep_spec(d, vary="grasp.friction: {values: [0.4, 0.5, 0.6, 0.7]}", sets="{duration: 2}"),
+     lambda d, e: ["sweep", _sweep_spec(d, vary="grasp.friction: {values: [0.3, 0.4, 0.5, 0.6, 0.7, 0.8]}",
+                                      sets="{hand: \"\", duration: 3}"),
                    "--workers", "1", "--out", str(d / "o")], (signal.SIGINT, True, 15.0), "o/sweep.csv"),
     ("lift --sweep SIGINT", 130,
-     lambda d, e: ["lift", "--sweep", "--angles", "200,210", "--frictions", "0.8", "--forces", "5", "--workers", "1",
+     lambda d, e: ["lift", "--sweep", *LIFT_GRID, "--workers", "1",
                    "--out", str(d / "o")], (signal.SIGINT, False, 15.0), "o/sweep.csv"),
     ("lift --sweep SIGTERM to the group", 143,
-     lambda d, e: ["lift", "--sweep", "--angles", "200,210", "--frictions", "0.8", "--forces", "5", "--workers", "1",
+     lambda d, e: ["lift", "--sweep", *LIFT_GRID, "--workers", "1",
                    "--out", str(d / "o")], (signal.SIGTERM, True, 15.0), "o/sweep.csv"),
 ]  # fmt: skip
 

@@ -66,8 +66,11 @@ def main(argv=None) -> int:
     try:
         return answer(args)
     finally:
-        GUARD.restore()
         set_verbose(False)
+        if argv is None:  # the command itself: done (status decided), so a late signal must not kill
+            stop.ignore_from_now()  # it with -15 while the interpreter and Dask shut down
+        else:
+            GUARD.restore()  # called from Python (tests): the caller's handlers back
 
 
 if __name__ == "__main__":
