@@ -591,7 +591,7 @@ GRID_CASES = [
     ("experiment hand is a FIFO", lambda d, m, s: ["experiment", "--scenario",
      _shipped_with(d, "sec9.yaml", hand=_hand_fifo(d))], "hand: "),
     ("lift log_period 1e-9", lambda d, m, s: ["lift", "--scenario", _shipped_with(d, "lift.yaml", log_period="1.0e-9")],
-     "log_period: 1e-09 s over duration 2 s is 2e+09 log samples, more than the limit of 1000000"),
+     "log_period: must be at least plant.time_step / 10 (0.0001 s), got 1e-09"),
     ("track log_period 1e-9", lambda d, m, s: ["track", "--scenario",
      _shipped_with(d, "fig6.yaml", log_period="1.0e-9", control_period="1.0e-9")], "log_period: "),
 ]  # fmt: skip

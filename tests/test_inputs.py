@@ -92,8 +92,12 @@ def _data_at(pattern: str, value) -> dict:
         key = pattern.split(".", 1)[1]
         move = {"zeta": "right.y", "start": 0.0, "end": limits.MAX_DURATION, key: value}
         return {"moves": [move]}
+    # log_period >= plant.time_step / 10 (typed.check_whole): a finer log has a plant as fine
+    fine = {"plant": {"time_step": value}} if 0 < value < 0.001 else {}
     if pattern == "control_period" and value > 0:  # the periods sampled by it are its multiples
-        return {"control_period": value, "log_period": value, "internal_force": {"period": value}}
+        return {"control_period": value, "log_period": value, "internal_force": {"period": value}, **fine}
+    if pattern == "log_period":
+        return {"log_period": value, **fine}
     head, _, rest = pattern.partition(".")
     if head.endswith("[]"):
         return {head[:-2]: [value] * max(1, limits.MIN_ENTRIES.get(head[:-2], 1))}

@@ -101,16 +101,23 @@ def check_address(scheduler: str) -> str:
     shown_ = clip(repr(scheduler), 80)
     if not isinstance(scheduler, str) or not scheduler.strip():
         raise ClusterError(f"--scheduler {shown_}: empty address; expected tcp://HOST:PORT")
+
+    def bad(why):
+        raise ClusterError(f"--scheduler {shown_}: not an address like tcp://HOST:PORT ({clip(why, 80)})")
+
     try:
         scheme, loc = parse_address(scheduler.strip(), strict=False)
-        if scheme not in ("tcp", "tls", "ws", "wss", "inproc"):
-            raise ValueError(f"unknown scheme {scheme!r}")
-        if scheme != "inproc":
-            host, port = parse_host_port(loc)
-            if not host or not port or not 0 < int(port) < 65536:
-                raise ValueError("needs a host and a port from 1 to 65535")
     except (ValueError, TypeError) as e:
-        raise ClusterError(f"--scheduler {shown_}: not an address like tcp://HOST:PORT ({clip(str(e), 80)})") from None
+        bad(str(e))
+    if scheme not in ("tcp", "tls", "ws", "wss", "inproc"):
+        bad(f"unknown scheme {scheme!r}")
+    if scheme != "inproc":
+        try:
+            host, port = parse_host_port(loc)
+        except (ValueError, TypeError) as e:
+            bad(str(e))
+        if not host or not port or not 0 < int(port) < 65536:
+            bad("needs a host and a port from 1 to 65535")
     return scheduler.strip()
 
 

@@ -112,10 +112,10 @@ TASK_CELL_BYTES = 20_000  # per sweep or lift-sweep cell: one Dask future, its t
 #: worker processes of a local cluster: at most this many per core, and as many as the memory holds
 MAX_WORKERS_PER_CORE = 4
 WORKER_BYTES = 512 << 20  # what one worker process takes at least (Python, numpy, pydrake imported)
+#: a run logs at most this many samples per plant step (log_period >= plant.time_step / it; typed.check_whole)
+LOG_SAMPLES_PER_STEP = 10
 #: seconds to reach a --scheduler (connect and handshake) before it is called unreachable
 SCHEDULER_TIMEOUT = 10.0
-#: log samples of one run (duration / log_period): more would not fit in memory
-MAX_LOG_SAMPLES = 1_000_000
 
 DEFAULT_BOUND = 1e12
 DEFAULT_MAX_ENTRIES = 10_000

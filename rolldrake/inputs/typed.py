@@ -19,8 +19,8 @@ from rolldrake.inputs.errors import InputError
 from rolldrake.inputs.limits import (
     CHOICES,
     DEFAULT_MAX_ENTRIES,
+    LOG_SAMPLES_PER_STEP,
     MAX_ENTRIES,
-    MAX_LOG_SAMPLES,
     MAX_STRING,
     MIN_ENTRIES,
     RANGES,
@@ -54,16 +54,15 @@ def load_typed(path_or_data, schema, *, source: str | None = None, defaults=None
 
 
 def check_whole(obj, source: str, error=InputError) -> None:
-    """The rules on a loaded run scenario as a whole: its log fits in memory (duration /
-    log_period at most MAX_LOG_SAMPLES samples) and a `hand` file it names is a small regular
+    """The rules on a loaded run scenario as a whole: it logs no finer than its plant steps
+    (log_period >= plant.time_step / LOG_SAMPLES_PER_STEP; 1e-9 s made a 2 s lift run forever) and a `hand` file it names is a small regular
     text file (`safe_yaml.read_text`: a FIFO or a device would hang Drake's parser)."""
-    duration, period = getattr(obj, "duration", None), getattr(obj, "log_period", None)
-    if isinstance(duration, float) and isinstance(period, float) and period > 0:
-        if (n := duration / period) > MAX_LOG_SAMPLES:
-            raise error(
-                f"{source}: log_period: {period:g} s over duration {duration:g} s is {n:.3g} log samples, "
-                f"more than the limit of {MAX_LOG_SAMPLES}"
-            )
+    period, step = getattr(obj, "log_period", None), getattr(getattr(obj, "plant", None), "time_step", None)
+    if isinstance(period, float) and isinstance(step, float) and 0 < period < step / LOG_SAMPLES_PER_STEP:
+        raise error(
+            f"{source}: log_period: must be at least plant.time_step / {LOG_SAMPLES_PER_STEP} "
+            f"({step / LOG_SAMPLES_PER_STEP:g} s), got {period:g} (every log sample is a simulator event)"
+        )
     hand = getattr(obj, "hand", None)
     if isinstance(hand, str) and hand:
         from rolldrake.inputs.paths import resolve
