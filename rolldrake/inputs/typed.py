@@ -55,8 +55,9 @@ def load_typed(path_or_data, schema, *, source: str | None = None, defaults=None
 
 def check_whole(obj, source: str, error=InputError) -> None:
     """The rules on a loaded run scenario as a whole: it logs no finer than its plant steps
-    (log_period >= plant.time_step / LOG_SAMPLES_PER_STEP; 1e-9 s made a 2 s lift run forever) and a `hand` file it names is a small regular
-    text file (`safe_yaml.read_text`: a FIFO or a device would hang Drake's parser)."""
+    allow (log_period >= plant.time_step / LOG_SAMPLES_PER_STEP; 1e-9 s made a 2 s lift run
+    forever), and a `hand` file it names is a small regular text file (`safe_yaml.read_text`:
+    a FIFO or a device would hang Drake's parser)."""
     period, step = getattr(obj, "log_period", None), getattr(getattr(obj, "plant", None), "time_step", None)
     if isinstance(period, float) and isinstance(step, float) and 0 < period < step / LOG_SAMPLES_PER_STEP:
         raise error(
