@@ -19,6 +19,7 @@ from rolldrake.inputs.errors import InputError
 from rolldrake.inputs.limits import (
     CHOICES,
     DEFAULT_MAX_ENTRIES,
+    LOG_SAMPLES_PER_STEP,
     MAX_ENTRIES,
     MAX_STRING,
     MIN_ENTRIES,
@@ -36,7 +37,7 @@ def load_typed(path_or_data, schema, *, source: str | None = None, defaults=None
     `source` names it in messages (default: the file's name, or '<data>')."""
     if isinstance(path_or_data, (str, Path)):
         source = source or shown(path_or_data)
-        data, _ = load_yaml(Path(path_or_data), error, kind=kind)
+        data, _ = load_yaml(path_or_data, error, kind=kind)
     else:
         source, data = source or "<data>", path_or_data
         if not isinstance(data, dict):
@@ -45,9 +46,33 @@ def load_typed(path_or_data, schema, *, source: str | None = None, defaults=None
     # floats written as floats (an integer 1000 for a float field is fine in the file)
     text = yaml.safe_dump(_floats(data, schema))
     try:
-        return yaml_load_typed(schema, text, schema() if defaults is None else defaults)
+        obj = yaml_load_typed(schema, text, schema() if defaults is None else defaults)
     except Exception as e:  # pydrake's yaml raises several kinds; each becomes one line
         raise error(f"{source}: {TOP}: {clip(str(e) or type(e).__name__, 120)}") from None
+    check_whole(obj, source, error)
+    return obj
+
+
+def check_whole(obj, source: str, error=InputError) -> None:
+    """The rules on a loaded run scenario as a whole: it logs no finer than its plant steps
+    allow (log_period >= plant.time_step / LOG_SAMPLES_PER_STEP; 1e-9 s made a 2 s lift run
+    forever), and a `hand` file it names is a small regular text file (`safe_yaml.read_text`:
+    a FIFO or a device would hang Drake's parser)."""
+    period, step = getattr(obj, "log_period", None), getattr(getattr(obj, "plant", None), "time_step", None)
+    if isinstance(period, float) and isinstance(step, float) and 0 < period < step / LOG_SAMPLES_PER_STEP:
+        raise error(
+            f"{source}: log_period: must be at least plant.time_step / {LOG_SAMPLES_PER_STEP} "
+            f"({step / LOG_SAMPLES_PER_STEP:g} s), got {period:g} (every log sample is a simulator event)"
+        )
+    hand = getattr(obj, "hand", None)
+    if isinstance(hand, str) and hand:
+        from rolldrake.inputs.paths import resolve
+        from rolldrake.inputs.safe_yaml import read_text
+
+        try:
+            read_text(resolve(hand), error)
+        except InputError as e:
+            raise error(f"{source}: hand: {e}") from None
 
 
 def yaml_load_typed(schema, text: str, defaults):
