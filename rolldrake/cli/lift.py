@@ -264,6 +264,10 @@ def _push(args) -> int:
         f"{i['rolled']} rolled, {i['slid']} slid; outside it {o['cells']} cells (no verdict), {o['rose']} rose; "
         f"wrote {out}/rows.json, summary.json, push.png"
     )
-    if any(r.get("failure") == "interrupted" for r in rows):
-        return EXIT_INTERRUPTED
+    not_run = sum(1 for r in rows if r.get("failure") == "interrupted")
+    if not_run:
+        from rolldrake.grids import cluster
+
+        print(f"interrupted: {out / 'rows.json'} holds the {len(rows) - not_run} cells done", file=sys.stderr)
+        return cluster.GUARD.exit_status
     return 0
