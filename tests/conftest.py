@@ -81,3 +81,27 @@ def chain_grasp_dict(m: int, radius=0.1):
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261212)
+
+
+#: The tests that take more than about 10 s on 2 idle cores (each starts a cluster, installs a wheel or
+#: runs a Drake run of a second or more; read off a --durations run of the whole suite), marked `slow`:
+#: `pytest -m "not slow"` runs the others in a few minutes. README's test command runs them all.
+SLOW = (
+    "test_install.py::test_wheel_in_a_fresh_venv_runs_analyze_and_track",
+    "test_cluster.py::test_map_through_the_scheduler_equals_the_local_run",
+    "test_cluster.py::test_sweep_through_the_scheduler_equals_the_local_run",
+    "test_cluster.py::test_ctrl_c_leaves_a_readable_partial_csv",
+    "test_kernels.py::test_geometry_matches_reference",
+    "test_joint_estimator.py::test_fig6_run_sensed_from_the_joints_tracks_and_logs_its_drift",
+    "test_validation.py::test_quick_validation_passes_every_row_but_the_known_failures",
+    "test_validation_mutations.py::test_unmutated_fast_rows_pass",
+    "test_grasps_sim.py::test_joints_flag_means_a_generated_hand",
+    "test_notebook.py::test_notebook_runs_and_shows_its_results",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if item.nodeid.split("/")[-1].split("[")[0] in SLOW:
+            item.add_marker(pytest.mark.slow)
+
