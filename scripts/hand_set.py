@@ -82,7 +82,7 @@ def run_one(name: str, data: dict, joints: int) -> dict:
         return row
     row["design_s"] = round(time.perf_counter() - t0, 2)
     ts = make_tracking_diagram(sc, None)
-    motion = scenario_motion(grasp, zeta, ts.zeta_nominal, sc.moves, sc.duration, B=rep.motion.B)
+    motion = scenario_motion(grasp, zeta, ts.zeta_nominal, sc.moves, sc.duration)
     row.update(hand=True, why=None, **hand_measures(designs, grasp, sc.generated_hand, motion))
     r = simulate_tracking(ts, sc, progress=False)
     err = np.abs(r.log["zeta"] - r.log["zeta_d"]) if len(r.log["t"]) else np.zeros((1, len(zeta)))

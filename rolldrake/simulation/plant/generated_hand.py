@@ -239,20 +239,21 @@ def envelope_motion(grasp: Grasp, gen: GeneratedHand, zeta, zeta_nominal, B=None
     return Motion(rolled(grasp, p_B, targets, zeta_nominal, B, zeta), finger_path)
 
 
-def scenario_motion(grasp: Grasp, zeta, zeta_nominal, moves, duration: float, initial_error=None, B=None) -> Motion:
+def scenario_motion(grasp: Grasp, zeta, zeta_nominal, moves, duration: float, initial_error=None) -> Motion:
     """The scenario's motion: from its start (zeta_d(0) + initial_error)
-    along its moves (`workspace.motion_samples`)."""
+    along its moves (`workspace.motion_samples`, whose `rolled_poses` already
+    turns the free object angles by the rolling between the objects, exactly:
+    `rolled` is not applied again; it was, and doubled those angles, measured
+    on the set's set24: B2's free angle reached +-0.21 rad for +-0.10)."""
     try:
         t, p_B = motion_samples(grasp, tuple(zeta), zeta_nominal, moves, duration, per_move=DESIGN_PER_MOVE)
-        zetas = [zeta_desired(zeta_nominal, tuple(zeta), moves, tk) for tk in t]
         if initial_error:
             err = np.array([initial_error.get(z, 0.0) for z in zeta])
             start = zeta_desired(zeta_nominal, tuple(zeta), moves, 0.0) + err
             p_B = np.vstack([object_poses(grasp, tuple(zeta), start), p_B])
-            zetas = [start, *zetas]
     except InputError as e:
         raise HandError(f"the scenario's motion cannot be reached: {e}") from None
-    return Motion(rolled(grasp, p_B, zetas, zeta_nominal, B, zeta), finger_path)
+    return Motion(p_B, finger_path)
 
 
 _MEMO: dict = {}
@@ -279,7 +280,7 @@ def _design_for(grasp, gen, zeta, zeta_nominal, moves, duration, initial_error, 
     env = envelope_motion(grasp, gen, zeta, zeta_nominal, B)
     if not moves and not initial_error:
         return design_hand(grasp, gen, env)
-    scen = scenario_motion(grasp, zeta, zeta_nominal, moves, duration, initial_error, B)
+    scen = scenario_motion(grasp, zeta, zeta_nominal, moves, duration, initial_error)
     try:
         designs = design_hand(grasp, gen, env)
         if hand_score(designs, grasp, gen, scen) >= 1.0:

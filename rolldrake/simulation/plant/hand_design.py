@@ -56,7 +56,7 @@ from rolldrake.simulation.plant.hand import PlanarFinger
 #: passed through), the bodies' thickness along z.
 LINK_WIDTH, PAD_WIDTH, PAD_DEPTH, THICKNESS = 0.08, 0.08, 0.1, 0.2
 #: The pad's reach beyond the contact's travel on its two sides, in pad margins: the candidates.
-PAD_REACH = ((2.0, 2.0), (1.0, 2.0), (2.0, 1.0), (1.0, 1.0))
+PAD_REACH = ((3.0, 3.0), (1.0, 3.0), (3.0, 1.0), (1.0, 1.0))
 #: Joint limits: nominal +- this [rad].
 LIMIT_SPAN = np.pi / 2
 LINK_COLOR = [0.55, 0.55, 0.6, 1.0]
@@ -73,12 +73,12 @@ class GeneratedHand:
     # candidate proximal link lengths, fractions of the radius of the finger's object
     link_lengths: list[float] = field(default_factory=lambda: [1.0, 1.5])
     # candidate distances of the distal joint behind the contact, fractions of the radius
-    stem_lengths: list[float] = field(default_factory=lambda: [0.4, 0.7])
+    stem_lengths: list[float] = field(default_factory=lambda: [0.4, 0.7, 1.0, 1.5])
     # candidate directions of each proximal link from the contact normal [deg]
-    approach_deg: list[float] = field(default_factory=lambda: [-60.0, 60.0, -30.0, 30.0])
+    approach_deg: list[float] = field(default_factory=lambda: [-60.0, 60.0, -30.0, 30.0, -80.0, 80.0])
     # the pad reaches at least this fraction of the radius beyond the contact's travel along it, on each side
     # (the candidates: 1 or 2 of these on either side)
-    pad_margin: float = 0.15
+    pad_margin: float = 0.05
     min_sigma: float = 0.05  # least sigma_min(J_F) / reach over the motion (workspace.singularity's measure)
     # the motion designed for when the scenario has no moves: every zeta component +- these
     envelope_position: float = 0.002  # m
@@ -280,19 +280,23 @@ class Candidate:
     caps: np.ndarray  # K x (s + 1) x 2 x 2 capsule ends over the motion
     hw: np.ndarray  # their half widths
     terms: dict  # ratio of each requirement (1 = just met): what -> (ratio, detail)
+    shape: FingerDesign | None = None  # the design as proposed, before its pad was sized to the travel
 
     @property
     def score(self) -> float:
         return min(v[0] for v in self.terms.values())
 
 
-def evaluate(d: FingerDesign, grasp: Grasp, j: int, motion: Motion, gen: GeneratedHand, margin: float, resize=True):
+def evaluate(
+    d: FingerDesign, grasp: Grasp, j: int, motion: Motion, gen: GeneratedHand, margin: float, resize=True, q=None
+):
     """The candidate's own terms over the motion (objects, its own links,
     J_F, joint limits, the contact's travel along the pad); None when no
     posture follows the motion. With resize the pad is sized to the travel
     (the pad margin beyond it either side); without, the pad is kept and the
-    contact's distance from its ends is a term."""
-    q = motion.postures(d, grasp, j)
+    contact's distance from its ends is a term. q: the postures when known (`quick_postures`)."""
+    shape = d
+    q = motion.postures(d, grasp, j) if q is None else q
     if np.isnan(q).any():
         return None
     f = d.planar_finger()
@@ -341,7 +345,84 @@ def evaluate(d: FingerDesign, grasp: Grasp, j: int, motion: Motion, gen: Generat
     dq = np.abs(wrap(q - d.q)).max()
     terms["limits"] = ((LIMIT_SPAN - dq) / (0.5 * LIMIT_SPAN), f"a joint travels {np.degrees(dq):.0f} deg")
     terms["pad"] = (pad_ratio, f"the contact comes within {min(spare) * 1e3:.2f} mm of the pad's end")
-    return Candidate(d, caps, hw, terms)
+    return Candidate(d, caps, hw, terms, shape)
+
+
+def quick_postures(designs: list[FingerDesign], grasp: Grasp, j: int, p_B: np.ndarray, steps: int = 10) -> np.ndarray:
+    """(C, K, s): finger j's posture at each of the K object poses p_B for
+    each of the C candidate designs (of one joint count), for ranking them
+    (`hand_search.design_hand`'s first stage): the equations of
+    `workspace.finger_path` (pad tangent to the disc, rolling on it from the
+    design's own contact, pad angle and the first sample's disc angle)
+    solved by least-norm Newton steps from the nominal posture, all at once
+    (no continuation, no self-motion: for two joints the same postures, for
+    more the solution nearest the nominal to first order, as the run's
+    self-motion term pulls it). NaN where they do not converge."""
+    fc = grasp.finger_contacts[j]
+    r = grasp.objects[fc.object].radius
+    c = p_B[:, 3 * fc.object : 3 * fc.object + 2][None]  # 1 x K x 2
+    phi = p_B[:, 3 * fc.object + 2][None] - p_B[0, 3 * fc.object + 2]
+    fs = [d.planar_finger() for d in designs]
+    base = np.stack([f.base for f in fs])[:, None, :]  # C x 1 x 3
+    links = np.stack([f.links for f in fs])[:, None]  # C x 1 x s x 3
+    s0 = np.array([d.contact for d in designs])[:, None]
+    th0 = np.array([d.pad_angle for d in designs])[:, None]
+    q = np.repeat(np.stack([d.q for d in designs])[:, None, :], len(p_B), axis=1)  # C x K x s
+    s = q.shape[-1]
+
+    def chain(q):
+        T = np.broadcast_to(base, q.shape[:2] + (3,)).copy()
+        o = np.empty(q.shape + (2,))
+        for k in range(s):
+            o[..., k, :] = T[..., :2]
+            ang = T[..., 2] + q[..., k]
+            lk = links[..., k, :]
+            T = np.stack(
+                [
+                    T[..., 0] + np.cos(ang) * lk[..., 0] - np.sin(ang) * lk[..., 1],
+                    T[..., 1] + np.sin(ang) * lk[..., 0] + np.cos(ang) * lk[..., 1],
+                    ang + lk[..., 2],
+                ],
+                -1,
+            )
+        return o, T
+
+    for _ in range(steps):
+        o, T = chain(q)
+        e = np.stack([np.cos(T[..., 2]), np.sin(T[..., 2])], -1)
+        n = np.stack([-e[..., 1], e[..., 0]], -1)
+        d = c - T[..., :2]
+        res = np.stack([np.sum(n * d, -1) - r, np.sum(d * e, -1) - s0 + r * (phi - wrap(T[..., 2] - th0))], -1)
+        dT = np.stack([-(T[..., None, 1] - o[..., 1]), T[..., None, 0] - o[..., 0]], -1)  # C x K x s x 2
+        J = np.stack(
+            [
+                -np.sum(e * d, -1)[..., None] - np.sum(n[..., None, :] * dT, -1),
+                np.sum(n * d, -1)[..., None] - np.sum(e[..., None, :] * dT, -1) - r,
+            ],
+            -2,
+        )  # C x K x 2 x s
+        A = J @ np.swapaxes(J, -1, -2)
+        det = A[..., 0, 0] * A[..., 1, 1] - A[..., 0, 1] * A[..., 1, 0]
+        det = np.where(np.abs(det) > 1e-30, det, np.nan)
+        y = (
+            np.stack(
+                [
+                    A[..., 1, 1] * res[..., 0] - A[..., 0, 1] * res[..., 1],
+                    A[..., 0, 0] * res[..., 1] - A[..., 1, 0] * res[..., 0],
+                ],
+                -1,
+            )
+            / det[..., None]
+        )
+        dq = -np.einsum("...ij,...i->...j", J, y)
+        big = np.abs(dq).max(-1, keepdims=True)
+        q = q + dq * np.minimum(1.0, 0.5 / np.maximum(big, 1e-300))
+    o, T = chain(q)
+    e = np.stack([np.cos(T[..., 2]), np.sin(T[..., 2])], -1)
+    n = np.stack([-e[..., 1], e[..., 0]], -1)
+    d = c - T[..., :2]
+    res = np.maximum(np.abs(np.sum(n * d, -1) - r), np.abs(np.sum(d * e, -1) - s0 + r * (phi - wrap(T[..., 2] - th0))))
+    return np.where((res < 1e-9)[..., None], q, np.nan)
 
 
 def gap_text(gap: float, what: str) -> str:

@@ -21,12 +21,19 @@ from rolldrake.simulation.plant.hand_design import (
     evaluate,
     gap_text,
     pair_gap,
+    quick_postures,
 )
 
 
 def quality(ratios) -> float:
     """Tie-break between candidates of equal worst ratio: the mean log of the ratios (capped at 10)."""
     return 1e-3 * float(np.mean(np.log(np.clip(ratios, 1e-6, 10.0))))
+
+
+def extremes(p_B: np.ndarray) -> np.ndarray:
+    """The first sample and those where a coordinate of p_B is at its least or greatest over the motion."""
+    idx = np.unique(np.concatenate([[0], np.argmin(p_B, axis=0), np.argmax(p_B, axis=0)]))
+    return p_B[idx]
 
 
 def nominal_motion(grasp: Grasp) -> Motion:
@@ -97,9 +104,18 @@ def design_hand(grasp: Grasp, gen: GeneratedHand, motion: Motion | None = None) 
         )
     margin = gen.clearance * min(o.radius for o in grasp.objects)
     n = len(grasp.finger_contacts)
-    nominal = nominal_motion(grasp)
-    motion = motion or nominal
-    cands = [[evaluate(d, grasp, j, nominal, gen, margin) for d in candidates(grasp, j, gen)] for j in range(n)]
+    motion = motion or nominal_motion(grasp)
+    # stage 1 at the motion's extreme poses, the postures by Newton steps from the nominal (`quick_postures`)
+    quick = Motion(extremes(motion.p_B))
+    cands = []
+    for j in range(n):
+        ds = candidates(grasp, j, gen)
+        Q = quick_postures(ds, grasp, j, quick.p_B)
+        cands.append([evaluate(d, grasp, j, quick, gen, margin, q=Q[c]) for c, d in enumerate(ds)])
+    cands = [[c for c in cs if c is not None] or cs[:0] for cs in cands]
+    empty = [j for j in range(n) if not cands[j]]
+    if empty:
+        raise HandError(f"finger {grasp.finger_contacts[empty[0]].finger}: no candidate finger can follow the motion")
     choice, scores, pair, local = search(cands, margin)
     if len(motion.p_B) > 1:
         ranked = [np.argsort(-local(j, choice), kind="stable") for j in range(n)]
@@ -110,7 +126,7 @@ def design_hand(grasp: Grasp, gen: GeneratedHand, motion: Motion | None = None) 
             for j in range(n):
                 for i in picks[j]:
                     if (j, i) not in scored:
-                        scored[(j, i)] = evaluate(cands[j][i].design, grasp, j, motion, gen, margin)
+                        scored[(j, i)] = evaluate(cands[j][i].shape, grasp, j, motion, gen, margin)
             picks = [[i for i in picks[j] if scored[(j, i)] is not None] for j in range(n)]
             empty = [j for j in range(n) if not picks[j]]
             if empty:
