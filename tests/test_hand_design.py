@@ -71,10 +71,11 @@ def test_two_unequal_discs_get_a_hand(joints):
     _check_design(_two_discs(), joints)
 
 
-def test_contacts_40_degrees_apart_on_one_disc_both_get_fingers():
-    """40 deg apart on the 8 cm disc (with a third finger below). At 35 deg the design refuses:
-    measured, f1's best candidate comes within 0.87 mm of f2 (3 mm needed) over the envelope."""
-    m = _check_design(_two_discs(angles_big=(200.0, 160.0, 270.0)), 2)
+def test_contacts_35_degrees_apart_on_one_disc_both_get_fingers():
+    """35 deg apart (the set's least spacing) on the 8 cm disc, with a third finger below. Refused
+    before the pads were sized from a 0.05-radius margin and the stems reached 1.5 radii (measured then:
+    f1 came within 0.87 mm of f2, 3 mm needed); 20 deg apart now get fingers too, 10 deg do not (below)."""
+    m = _check_design(_two_discs(angles_big=(197.5, 162.5, 270.0)), 2)
     assert m["min_clearance_mm"] > 0.0
 
 
