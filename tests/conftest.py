@@ -104,4 +104,3 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.nodeid.split("/")[-1].split("[")[0] in SLOW:
             item.add_marker(pytest.mark.slow)
-
