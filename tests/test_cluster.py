@@ -98,9 +98,9 @@ def test_map_through_the_scheduler_equals_the_local_run(tmp_path, scheduler):
     assert "on 2 workers" in remote.stdout and "on 1 workers" in local.stdout
 
 
-SWEEP = {
+SWEEP = {  # a generated hand; pads of 0.15 r margin: at the default 0.05 r, the -0.04 rad start runs f4 off its pad
     "scenario": "package://rolldrake/scenarios/fig6.yaml",
-    "set": {"hand": "", "duration": 0.1},
+    "set": {"hand": "", "duration": 0.1, "generated_hand.pad_margin": 0.15},
     "vary": {"initial_error[left.phi]": {"values": [-0.04, 0.3]}, "grasp.friction": {"values": [0.4, 0.6]}},
 }
 
@@ -132,7 +132,7 @@ def test_ctrl_c_leaves_a_readable_partial_csv(tmp_path, scheduler):
         yaml.safe_dump(
             {
                 **SWEEP,
-                "set": {"hand": "", "duration": 0.3},
+                "set": {"hand": "", "duration": 0.3, "generated_hand.pad_margin": 0.15},
                 "vary": {"initial_error[left.phi]": {"from": -0.04, "to": 0.04, "steps": 12}},
             }
         )

@@ -87,8 +87,9 @@ def test_wheel_in_a_fresh_venv_runs_analyze_and_track(tmp_path):
 
 
 def test_analysis_never_imports_the_simulation():
-    """The layout's rule: rolldrake.analysis (numpy and MathematicalProgram)
-    loads neither the simulation package nor numba nor Drake's systems."""
+    """The layout's rule: importing rolldrake.analysis (numpy and MathematicalProgram)
+    loads neither the simulation package nor numba nor Drake's systems (numba is
+    loaded by the first exact friction margin, `forces.friction_margin`)."""
     code = (
         "import sys, rolldrake.analysis, rolldrake.cli.analyze; "
         "bad = [m for m in sys.modules if m.startswith(('rolldrake.simulation', 'numba', 'pydrake.systems', "

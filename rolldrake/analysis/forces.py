@@ -14,7 +14,6 @@ import numpy as np
 
 from rolldrake.analysis.cones import block_diag
 from rolldrake.analysis.lp import Block, LPStatus, solve_blocks
-from rolldrake.analysis.simplex import kappa_certified
 
 
 def times_block_diag(M: np.ndarray, blocks: list[np.ndarray]) -> np.ndarray:
@@ -493,6 +492,8 @@ def friction_margin(p: Condition3Problem) -> tuple[float, float, np.ndarray | No
     nc = len(p.cone_sizes)
     if not (p.planar and all(s == 2 for s in p.cone_sizes) and 0 < nc <= EXACT_MAX_CONTACTS):
         return friction_margin_bisection(p)
+    from rolldrake.analysis.simplex import kappa_certified  # numba: loaded at the first margin, not on import
+
     kappa, y, status = kappa_certified(np.ascontiguousarray(p.DBtV), MARGIN_W_RTOL)
     if status in (2, 3):
         return friction_margin_bisection(p)
