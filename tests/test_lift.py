@@ -539,3 +539,29 @@ def test_push_command_one_cell(tmp_path, capfd):
     assert len(rows) == 1 and rows[0]["rule"] and rows[0]["rose"] and rows[0]["rolled"]
     assert (v["inside_claim"]["cells"], v["inside_claim"]["rose"], v["outside_claim"]["cells"]) == (1, 1, 0)
     assert (tmp_path / "push.png").stat().st_size > 1000
+
+
+def test_ctrl_c_to_the_group_ends_a_push_grid_in_one_line_with_the_cells_done(tmp_path):
+    """`lift --push` is a grid: Ctrl-C to the process group (what a terminal sends) ends it with
+    one line, exit 130, and rows.json holding the cells done (it once took the single-run path
+    and ran every cell regardless)."""
+    import os
+    import signal
+    import time
+
+    out = tmp_path / "push"
+    p = subprocess.Popen(
+        [sys.executable, "-m", "rolldrake", "lift", "--push", "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+        start_new_session=True,
+    )
+    time.sleep(8)  # the 441 cells take over 20 s on 2 cores; a signal while the workers start is held
+    os.killpg(p.pid, signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130, err
+    assert len(err.strip().splitlines()) == 1 and err.startswith("interrupted:"), err
+    rows = json.loads((out / "rows.json").read_text())
+    assert len(rows) == 441 and any(r.get("failure") == "interrupted" for r in rows)

@@ -52,7 +52,7 @@ def main(argv=None) -> int:
         stop.ignore_from_now()
         print(f"interrupted by {stop.name} while starting", file=sys.stderr)
         return stop.exit_status
-    if args.command in ("track", "experiment") or (args.command == "lift" and not args.sweep):
+    if args.command in ("track", "experiment") or (args.command == "lift" and not (args.sweep or args.push)):
         args.stop = stop  # the run goes on counting them (stop.py)
         return answer(args)  # bad input, an unwritable --out, Ctrl-C, a bug: one line each
     stop.restore()

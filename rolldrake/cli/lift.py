@@ -257,6 +257,12 @@ def _push(args) -> int:
     (out / "rows.json").write_text(json.dumps(rows, indent=1) + "\n")
     (out / "summary.json").write_text(json.dumps(v, indent=2) + "\n")
     lp.plot_push(rows, out / "push.png")
+    not_run = sum(1 for r in rows if r.get("failure") == "interrupted")
+    if not_run:
+        from rolldrake.grids import cluster
+
+        print(f"interrupted: {out / 'rows.json'} holds the {len(rows) - not_run} cells done", file=sys.stderr)
+        return cluster.GUARD.exit_status
     i, o = v["inside_claim"], v["outside_claim"]
     print(
         f"{v['cells']} pushes ({v['infeasible_starts']} infeasible starts): inside the rule's claim "
@@ -264,10 +270,4 @@ def _push(args) -> int:
         f"{i['rolled']} rolled, {i['slid']} slid; outside it {o['cells']} cells (no verdict), {o['rose']} rose; "
         f"wrote {out}/rows.json, summary.json, push.png"
     )
-    not_run = sum(1 for r in rows if r.get("failure") == "interrupted")
-    if not_run:
-        from rolldrake.grids import cluster
-
-        print(f"interrupted: {out / 'rows.json'} holds the {len(rows) - not_run} cells done", file=sys.stderr)
-        return cluster.GUARD.exit_status
     return 0
