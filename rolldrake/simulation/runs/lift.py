@@ -122,27 +122,14 @@ def make_lift_diagram(
     source.diagram_note = "τ constant from t = 0 (Section X)"
     builder.Connect(source.get_output_port(), plant.get_actuation_input_port())
 
-    world = plant.world_body()
-    pairs = [
+    finger_pairs = [
         (f"{name}.link{k + 1}-{o.name}", links[j][k], discs[i][0])
         for j, name in enumerate(names)
         for k in range(len(spec.link_lengths))
         for i, o in enumerate(grasp.objects)
     ]
-    oc = grasp.object_contacts[0]
-    pairs.append((f"{grasp.objects[oc.i].name}-{grasp.objects[oc.l].name}", discs[oc.i][0], discs[oc.l][0]))
-    pairs += [(f"table-{o.name}", world, discs[i][0]) for i, o in enumerate(grasp.objects)]
-    monitor = builder.AddNamedSystem("contact monitor", LiftContactMonitor(plant, scene_graph, pairs))
-    builder.Connect(plant.get_contact_results_output_port(), monitor.contact_results_input)
-    builder.Connect(plant.get_body_poses_output_port(), monitor.poses_input)
-    builder.Connect(plant.get_body_spatial_velocities_output_port(), monitor.velocities_input)
-
-    object_q = np.array([j.position_start() + k for _, j in discs for k in range(3)], np.int64)
+    monitor, check = add_lift_checks(builder, plant, scene_graph, grasp, discs, finger_pairs, sc, stop)
     start = np.array([o.position for o in grasp.objects])
-    check = builder.AddNamedSystem(
-        "divergence check", DivergenceCheck(plant, object_q, start, sc.divergence_distance, sc.log_period, stop)
-    )
-    builder.Connect(plant.get_state_output_port(), check.state_input)
     loggers = add_loggers(
         builder,
         {"state": plant.get_state_output_port(), "tau": source.get_output_port(), "contacts": monitor.contacts_output},
@@ -185,6 +172,27 @@ def make_lift_diagram(
         x0,
         list(spec.link_lengths),
     )
+
+
+def add_lift_checks(builder, plant, scene_graph, grasp: Grasp, discs, finger_pairs, sc, stop=None):
+    """The contact monitor of a lift run (`finger_pairs`, then the discs' contact and each disc on
+    the table) and its divergence check (the discs' distance from their start); returns both."""
+    world = plant.world_body()
+    oc = grasp.object_contacts[0]
+    pairs = list(finger_pairs)
+    pairs.append((f"{grasp.objects[oc.i].name}-{grasp.objects[oc.l].name}", discs[oc.i][0], discs[oc.l][0]))
+    pairs += [(f"table-{o.name}", world, discs[i][0]) for i, o in enumerate(grasp.objects)]
+    monitor = builder.AddNamedSystem("contact monitor", LiftContactMonitor(plant, scene_graph, pairs))
+    builder.Connect(plant.get_contact_results_output_port(), monitor.contact_results_input)
+    builder.Connect(plant.get_body_poses_output_port(), monitor.poses_input)
+    builder.Connect(plant.get_body_spatial_velocities_output_port(), monitor.velocities_input)
+    object_q = np.array([j.position_start() + k for _, j in discs for k in range(3)], np.int64)
+    start = np.array([o.position for o in grasp.objects])
+    check = builder.AddNamedSystem(
+        "divergence check", DivergenceCheck(plant, object_q, start, sc.divergence_distance, sc.log_period, stop)
+    )
+    builder.Connect(plant.get_state_output_port(), check.state_input)
+    return monitor, check
 
 
 def simulate_lift(ls: LiftSystem, sc: LiftScenario, progress: bool = False) -> RunResult:

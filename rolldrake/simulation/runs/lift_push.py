@@ -144,9 +144,8 @@ def push_cell(params: dict) -> dict:
     from rolldrake.simulation.plant.objects import add_discs, proximity
     from rolldrake.simulation.runs.base import add_plant, logged_samples, simulate
     from rolldrake.simulation.runs.builders import add_loggers
+    from rolldrake.simulation.runs.lift import add_lift_checks
     from rolldrake.simulation.runs.lift_scenario import lift_grasp, load_lift_scenario
-    from rolldrake.simulation.systems.checks import DivergenceCheck
-    from rolldrake.simulation.systems.monitor import LiftContactMonitor
 
     spec = PushSpec(**params.get("spec", {}))
     sc = load_lift_scenario(params.get("scenario"))
@@ -197,24 +196,13 @@ def push_cell(params: dict) -> dict:
     builder.Connect(src.get_output_port(), plant.get_desired_state_input_port(inst))
 
     names = [fc.finger for fc in grasp.finger_contacts]
-    world = plant.world_body()
-    pairs = [
+    finger_pairs = [
         (f"{n}.pad-{ob.name}", pads[j][0], discs[i][0])
         for j, n in enumerate(names)
         for i, ob in enumerate(grasp.objects)
     ]
-    pairs.append(("left-right", discs[0][0], discs[1][0]))
-    pairs += [(f"table-{ob.name}", world, discs[i][0]) for i, ob in enumerate(grasp.objects)]
-    monitor = builder.AddNamedSystem("contact monitor", LiftContactMonitor(plant, scene_graph, pairs))
-    builder.Connect(plant.get_contact_results_output_port(), monitor.contact_results_input)
-    builder.Connect(plant.get_body_poses_output_port(), monitor.poses_input)
-    builder.Connect(plant.get_body_spatial_velocities_output_port(), monitor.velocities_input)
+    monitor, check = add_lift_checks(builder, plant, scene_graph, grasp, discs, finger_pairs, sc)
     object_q = np.array([jt.position_start() + k for _, jt in discs for k in range(3)], np.int64)
-    start = np.array([ob.position for ob in grasp.objects])
-    check = builder.AddNamedSystem(
-        "divergence check", DivergenceCheck(plant, object_q, start, sc.divergence_distance, sc.log_period, None)
-    )
-    builder.Connect(plant.get_state_output_port(), check.state_input)
     loggers = add_loggers(
         builder, {"state": plant.get_state_output_port(), "contacts": monitor.contacts_output}, sc.log_period
     )
@@ -236,7 +224,7 @@ def push_cell(params: dict) -> dict:
     p = x[object_q].T.reshape(len(t), 2, 3)
     v = x[nq + ov].T.reshape(len(t), 2, 3)
     qpad = np.array([x[jt.position_start()] for _, jt in pads]).T
-    K = len(pairs)
+    K = len(monitor.names)
     c = L["contacts"]
     slip = c[K : 2 * K].T[:, :-2]  # the pad-disc and disc-disc contacts
     table = c[K - 2 : K].T
